@@ -1,0 +1,73 @@
+"""Discrete LQR on the nominal model, with a delay-ahead predictor (paper eq. 21-23, DESIGN §5).
+
+``u(k) = -K (x_hat(k+d) - x_ref(k))``, K from the standard discrete algebraic Riccati equation
+``P = G'PG - G'PH (R + H'PH)^{-1} H'PG + Q``, ``K = (R + H'PH)^{-1} H'PG``. The paper's eq. 23
+carries a factor 2 (a typo: twice the optimal gain); ``literal_gain=True`` applies it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from sidestick_env.model import PlantModel
+
+from .predictors import PREDICTORS, make_predictor
+
+# Defaults: |u(0)| = K1 * 0.261 rad stays below the 6.5 N m axis limit on the paper's step,
+# and the predicted loop is critically damped-ish (zeta ~ 0.9).
+DEFAULT_Q = (400.0, 1.0)   # weights on angle error (1/rad^2) and rate error (s^2/rad^2)
+DEFAULT_R = 1.0            # weight on torque (1/(N m)^2)
+
+
+def dlqr_gain(G: np.ndarray, H: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, P) of the standard DARE."""
+    P = scipy.linalg.solve_discrete_are(G, H, Q, R)
+    K = np.linalg.solve(R + H.T @ P @ H, H.T @ P @ G)
+    return K, P
+
+
+class LQR:
+    """Discrete LQR with a delay-ahead predictor (``exact``, ``smith`` or ``filtered_smith``)."""
+
+    name = "lqr"
+
+    def __init__(self, q: tuple[float, float] = DEFAULT_Q, r: float = DEFAULT_R,
+                 predictor: str = "exact", literal_gain: bool = False):
+        if predictor not in PREDICTORS:
+            raise ValueError(f"predictor = {predictor!r}; available: {', '.join(PREDICTORS)}")
+        q = tuple(float(x) for x in q)
+        if len(q) != 2 or min(q) < 0 or not float(r) > 0:
+            raise ValueError(f"q = {q} must be two weights >= 0 and r = {r} must be > 0")
+        self.q, self.r, self.predictor_name, self.literal_gain = q, float(r), predictor, literal_gain
+        self.K = None
+
+    def params(self) -> dict:
+        return {"q": list(self.q), "r": self.r, "predictor": self.predictor_name,
+                "literal_gain": self.literal_gain,
+                "K": None if self.K is None else self.K.ravel().tolist()}
+
+    def gain(self, model: PlantModel) -> np.ndarray:
+        dm = model.discrete()
+        K, _ = dlqr_gain(dm.G, dm.H, np.diag(self.q), np.array([[self.r]]))
+        return 2 * K if self.literal_gain else K
+
+    def reset(self, model: PlantModel) -> None:
+        self.K = self.gain(model)
+        self._k = self.K.ravel().tolist()
+        self.limit = model.torque_limit
+        self.predictor = make_predictor(self.predictor_name, model)
+        self._tel = {"theta_pred": 0.0, "omega_pred": 0.0, "u": 0.0}
+
+    def __call__(self, obs) -> np.ndarray:
+        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        x1, x2 = self.predictor.predict(theta, omega)
+        k1, k2 = self._k
+        u = -(k1 * (x1 - ref) + k2 * (x2 - ref_rate))
+        lim = self.limit
+        self.predictor.push(lim if u > lim else (-lim if u < -lim else u))
+        self._tel = {"theta_pred": x1, "omega_pred": x2, "u": u}
+        return np.array([u])
+
+    def telemetry(self) -> dict[str, float]:
+        return self._tel

@@ -1,0 +1,114 @@
+"""The ``sidestick`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+
+def _options(pairs: Sequence[str]) -> dict[str, Any]:
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--opt {pair!r}: expected KEY=VALUE")
+        try:
+            out[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            out[key] = value
+    return out
+
+
+def _check_writable(path: Path, what: str) -> None:
+    """Fail before any simulation runs if ``path`` cannot be written."""
+    parent = path.expanduser().resolve().parent
+    if not parent.is_dir():
+        raise SystemExit(f"{what} {path}: folder {parent} does not exist")
+    import os
+
+    if not os.access(parent, os.W_OK):
+        raise SystemExit(f"{what} {path}: folder {parent} is not writable")
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from sidestick_env.scenarios import SCENARIOS
+
+    from .experiments.report import table
+
+    print(table(["scenario", "duration s", "axes", "source", "description"],
+                [[s.name, f"{s.duration:g}", ",".join(s.axes), s.source, s.description]
+                 for s in SCENARIOS.values()]))
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import gymnasium as gym
+
+    import controllers
+
+    from . import run_episode
+    from .experiments import metrics
+    from .experiments.report import assumptions_table, metrics_table
+    from .scenarios import get_scenario
+
+    scenario = get_scenario(args.scenario)
+    options = _options(args.opt)
+    if args.predictor:
+        options["predictor"] = args.predictor
+    policy = controllers.make(args.controller, **options)
+    if args.json:
+        _check_writable(Path(args.json), "--json")
+    env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, delay=args.delay)
+    traj = run_episode(env, policy, seed=args.seed)
+    results = {axis: metrics.compute(traj, axis) for axis in traj.meta["axes"]}
+    print(f"scenario {scenario.name}: {scenario.description}")
+    print(f"controller {args.controller}: {json.dumps(traj.meta['policy_params'])}")
+    print()
+    print(metrics_table({f"{args.controller} ({axis})": m for axis, m in results.items()}))
+    print()
+    print("Figures that shaped these results (source: paper, design notes, or assumed):")
+    print(assumptions_table(traj.meta["assumptions"]))
+    if args.json:
+        payload = traj.to_dict() | {"metrics": results}
+        from .episode import _jsonable
+
+        Path(args.json).write_text(json.dumps(payload, default=_jsonable))
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    sp = sub.add_parser("scenarios", help="list the scenarios")
+    sp.set_defaults(func=cmd_scenarios)
+
+    rp = sub.add_parser("run", help="run one episode and print its metrics")
+    rp.add_argument("--scenario", default="nominal_step")
+    rp.add_argument("--controller", default="lqr")
+    rp.add_argument("--predictor", default=None, help="exact, smith or filtered_smith")
+    rp.add_argument("--opt", action="append", default=[], metavar="KEY=VALUE",
+                    help="controller option, e.g. --opt r=2.0 (repeatable)")
+    rp.add_argument("--delay", type=float, default=0.05, help="input delay t_d, s")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--json", default=None, help="write trajectory and metrics here")
+    rp.set_defaults(func=cmd_run)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"sidestick: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

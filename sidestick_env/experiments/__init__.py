@@ -1,0 +1,1 @@
+"""Experiments: episodes -> metrics, tables, comparisons, plots and recordings."""

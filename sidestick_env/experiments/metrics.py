@@ -1,0 +1,122 @@
+"""Tracking metrics of a trajectory (DESIGN §6). Every number says what it is measured against.
+
+e = r - y with y the true angle. Percentages are of the reference's scale (the step, or the sine
+amplitude). ``rms_delayed`` is against the reference delayed by t_d, r(t - t_d); ``rms_bound``
+is the least RMS any causal controller can reach against the undelayed reference: nothing the
+controller does reaches the stick before t_d, so the error there is at least r(t) - y(0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..episode import Trajectory
+from ..scenarios import Scenario, Step, get_scenario
+
+SETTLE_BAND = 0.02  # settling and recovery band, fraction of the scale
+
+# key -> (label, unit) in the order printed
+METRICS: dict[str, tuple[str, str]] = {
+    "rms": ("RMS error vs reference", "%"),
+    "rms_delayed": ("RMS error vs r(t - t_d)", "%"),
+    "rms_bound": ("dead-time bound on RMS vs reference", "%"),
+    "iae": ("IAE", "rad s"),
+    "ise": ("ISE", "rad^2 s"),
+    "itae": ("ITAE", "rad s^2"),
+    "overshoot": ("overshoot", "%"),
+    "rise_time": ("rise time 10-90 %", "s"),
+    "settling_time": ("settling time (2 %)", "s"),
+    "disturbance_peak": ("post-disturbance peak error", "%"),
+    "recovery_time": ("recovery time after disturbance (2 %)", "s"),
+    "residual_offset": ("residual offset (last 10 %)", "%"),
+    "effort": ("control effort sum u^2 T_s", "N^2 m^2 s"),
+    "total_variation": ("total variation sum |du|", "N m"),
+    "max_torque": ("max |u| demanded", "N m"),
+    "max_delivered": ("max |T| delivered", "N m"),
+    "saturation_count": ("periods saturated", ""),
+}
+
+
+def _settle(t: np.ndarray, err: np.ndarray, band: float, start: float = 0.0) -> float | None:
+    """Time after ``start`` from which |err| stays within band; None if it never does."""
+    mask = t >= start - 1e-12
+    tt, ee = t[mask], np.abs(err[mask])
+    outside = np.nonzero(ee > band)[0]
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == ee.size - 1:
+        return None
+    return float(tt[last + 1] - start)
+
+
+def compute(traj: Trajectory, axis: str | None = None, scenario: Scenario | None = None
+            ) -> dict[str, Any]:
+    """Metrics of one axis of a trajectory (default: its first controlled axis)."""
+    axes = traj.meta.get("axes", ["pitch"])
+    axis = axis or axes[0]
+    if axis not in axes:
+        raise ValueError(f"axis {axis!r} is not controlled in this trajectory ({axes})")
+    j = axes.index(axis)
+    scenario = scenario or get_scenario(traj.meta["scenario"])
+    ref_spec = scenario.references[axis]
+    t = traj.time
+    dt = float(traj.meta["dt"])
+    t_d = float(traj.meta["delay"])
+    y = traj["angle"][:, j]
+    r = traj["reference"][:, j]
+    u = traj["demand"][:, j]
+    e = r - y
+    scale = ref_spec.scale
+    pct = 100.0 / scale
+    r_delayed, _ = ref_spec.sample(t - t_d)
+    before = t < t_d - 1e-12
+    bound = np.where(before, r - y[0], 0.0)
+
+    out: dict[str, Any] = {
+        "axis": axis,
+        "scale": scale,
+        "rms": pct * math.sqrt(np.mean(e ** 2)),
+        "rms_delayed": pct * math.sqrt(np.mean((r_delayed - y) ** 2)),
+        "rms_bound": pct * math.sqrt(np.mean(bound ** 2)),
+        "iae": float(np.sum(np.abs(e)) * dt),
+        "ise": float(np.sum(e ** 2) * dt),
+        "itae": float(np.sum(t * np.abs(e)) * dt),
+        "overshoot": None, "rise_time": None, "settling_time": None,
+        "disturbance_peak": None, "recovery_time": None,
+    }
+    if isinstance(ref_spec, Step):
+        final = ref_spec.initial + ref_spec.amplitude
+        sign = math.copysign(1.0, ref_spec.amplitude)
+        out["overshoot"] = max(0.0, pct * float(np.max(sign * (y - final))))
+        frac = sign * (y - ref_spec.initial) / scale
+        t10 = np.nonzero(frac >= 0.1)[0]
+        t90 = np.nonzero(frac >= 0.9)[0]
+        if t10.size and t90.size:
+            out["rise_time"] = float(t[t90[0]] - t[t10[0]])
+        out["settling_time"] = _settle(t, e, SETTLE_BAND * scale)
+    load = scenario.loads.get(axis)
+    if load is not None and load.magnitude != 0.0:
+        after = t >= load.time - 1e-12
+        out["disturbance_peak"] = pct * float(np.max(np.abs(e[after])))
+        out["recovery_time"] = _settle(t, e, SETTLE_BAND * scale, start=load.time)
+    tail = t >= t[-1] - 0.1 * (t[-1] - t[0]) - 1e-12
+    out["residual_offset"] = pct * float(np.mean(e[tail]))
+    out["effort"] = float(np.sum(u ** 2) * dt)
+    out["total_variation"] = float(np.sum(np.abs(np.diff(u))))
+    out["max_torque"] = float(np.max(np.abs(u)))
+    out["max_delivered"] = float(np.max(np.abs(traj["delivered_torque"][:, j])))
+    out["saturation_count"] = int(traj.meta.get("saturation_count", 0))
+    return out
+
+
+def fmt(value: Any) -> str:
+    """A metric as printed: None as a dash, floats to four significant figures."""
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)

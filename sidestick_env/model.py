@@ -1,0 +1,79 @@
+"""The nominal linear model a controller designs against (paper eq. 14-18).
+
+``J theta'' + B theta' = u(t - t_d) - T_load``, state x = (theta, omega):
+``A = [[0, 1], [0, -B/J]]``, ``B_u = [[0], [1/J]]``, ``C = [1, 0]``; zero-order hold at T_s gives
+``x(k+1) = G x(k) + H u(k - d)`` with ``G = e^{A T_s}``, ``H = int_0^{T_s} e^{A tau} d tau B_u`` and
+``d = t_d / T_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import control
+import numpy as np
+import scipy.linalg
+
+from .params import check_range, whole_ratio
+
+
+class DiscreteModel(NamedTuple):
+    """ZOH discretisation: x(k+1) = G x(k) + H u(k - d), y = C x."""
+
+    G: np.ndarray
+    H: np.ndarray
+    C: np.ndarray
+    d: int
+    dt: float
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """Nominal model of one axis, SI units."""
+
+    J: float              # inertia about the axis, kg m^2
+    B: float              # viscous damping, N m s/rad
+    delay: float          # t_d, s
+    dt: float             # control period T_s, s
+    torque_limit: float   # |u| limit of the axis, N m
+    axis: str = "pitch"
+
+    def __post_init__(self) -> None:
+        check_range("J", self.J, 1e-6, 10.0, "kg m^2")
+        check_range("B", self.B, 0.0, 100.0, "N m s/rad")
+        check_range("delay", self.delay, 0.0, 1.0, "s")
+        check_range("dt", self.dt, 1e-6, 0.1, "s")
+        check_range("torque_limit", self.torque_limit, 1e-6, 1e3, "N m")
+        whole_ratio("delay", self.delay, "dt", self.dt)
+
+    @property
+    def d(self) -> int:
+        """Delay in control periods."""
+        return whole_ratio("delay", self.delay, "dt", self.dt)
+
+    @property
+    def time_constant(self) -> float:
+        """Mechanical time constant J / B, s (infinite without damping)."""
+        return self.J / self.B if self.B > 0 else float("inf")
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B_u, C) of the continuous model, eq. 16."""
+        a = np.array([[0.0, 1.0], [0.0, -self.B / self.J]])
+        b = np.array([[0.0], [1.0 / self.J]])
+        c = np.array([[1.0, 0.0]])
+        return a, b, c
+
+    def continuous(self) -> control.StateSpace:
+        """The delay-free continuous state space (the delay is e^{-t_d s} on the input)."""
+        a, b, c = self.matrices()
+        return control.ss(a, b, c, [[0.0]])
+
+    def discrete(self) -> DiscreteModel:
+        """ZOH discretisation (G, H) at T_s and the delay in samples, eq. 17-18."""
+        a, b, c = self.matrices()
+        aug = np.zeros((3, 3))
+        aug[:2, :2] = a
+        aug[:2, 2:] = b
+        e = scipy.linalg.expm(aug * self.dt)
+        return DiscreteModel(G=e[:2, :2], H=e[:2, 2:], C=c, d=self.d, dt=self.dt)

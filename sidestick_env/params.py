@@ -1,0 +1,104 @@
+"""The one place for the figures the simulation assumes (SI units).
+
+Every field carries its unit and its source in the dataclass metadata: ``paper`` (the reference
+paper), ``design`` (``DESIGN.md``, the project's design notes) or ``assumed`` (ours, no published
+figure behind it). :func:`describe` lists them, and every result the project prints or writes
+carries that list next to it. Mechanical figures (masses, geometry, damping, stops) live in
+``assets/sidestick.xml`` and are read from the compiled model; actuator geometry lives in the
+design file (``assets/designs/reference.json``); scenario figures live in the scenario registry.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+def _f(default: Any, unit: str, source: str, note: str = "") -> Any:
+    return field(default=default, metadata={"unit": unit, "source": source, "note": note})
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Sampling and delay of the control loop."""
+
+    control_period: float = _f(1e-3, "s", "design", "T_s; d = t_d / T_s = 50 samples")
+    delay: float = _f(0.05, "s", "paper", "input transport delay t_d on the torque demand")
+    physics_dt: float = _f(
+        5e-4, "s", "assumed",
+        "MuJoCo semi-implicit Euler step; 2 per control period (see README, speed)")
+
+    def __post_init__(self) -> None:
+        check_range("control_period", self.control_period, 1e-5, 0.1, "s")
+        check_range("delay", self.delay, 0.0, 1.0, "s")
+        check_range("physics_dt", self.physics_dt, 1e-6, self.control_period, "s")
+        self.delay_steps, self.substeps  # noqa: B018  (both must be whole numbers)
+
+    @property
+    def delay_steps(self) -> int:
+        """d = t_d / T_s, checked to be a whole number of control periods."""
+        return whole_ratio("delay", self.delay, "control_period", self.control_period)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period, checked to be whole."""
+        return whole_ratio("control_period", self.control_period, "physics_dt", self.physics_dt)
+
+
+@dataclass(frozen=True)
+class Drive:
+    """PMSM drive of one actuator: current loop, DC bus and winding cooling.
+
+    Resistance, heat capacity, rated current and torque constant come from the actuator design
+    recorded in the torque map file, not from here.
+    """
+
+    bus_voltage: float = _f(28.0, "V", "design", "aircraft DC bus")
+    phase_inductance: float = _f(5e-4, "H", "assumed", "ironless winding, large magnetic gap")
+    current_bandwidth: float = _f(
+        1000.0, "Hz", "assumed", "closed-loop current (i_q) bandwidth, i_d held at 0")
+    thermal_resistance: float = _f(2.5, "K/W", "assumed", "winding to ambient")
+    ambient_temperature: float = _f(20.0, "degC", "assumed", "also the magnet temperature")
+
+    def __post_init__(self) -> None:
+        check_range("bus_voltage", self.bus_voltage, 1.0, 1000.0, "V")
+        check_range("phase_inductance", self.phase_inductance, 1e-7, 1.0, "H")
+        check_range("current_bandwidth", self.current_bandwidth, 1.0, 1e5, "Hz")
+        check_range("thermal_resistance", self.thermal_resistance, 1e-3, 1e4, "K/W")
+        check_range("ambient_temperature", self.ambient_temperature, -60.0, 120.0, "degC")
+
+    @property
+    def max_phase_voltage(self) -> float:
+        """Peak phase voltage of space-vector modulation in its linear range, V_bus / sqrt(3)."""
+        return self.bus_voltage / math.sqrt(3.0)
+
+
+def describe(obj: Any, prefix: str = "") -> list[dict[str, Any]]:
+    """Rows (name, value, unit, source, note) for every field of a parameter dataclass."""
+    rows = []
+    for f in dataclasses.fields(obj):
+        meta = f.metadata
+        rows.append({
+            "name": prefix + f.name,
+            "value": getattr(obj, f.name),
+            "unit": meta.get("unit", ""),
+            "source": meta.get("source", ""),
+            "note": meta.get("note", ""),
+        })
+    return rows
+
+
+def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or not lo <= value <= hi:
+        raise ValueError(f"{name} = {value!r} {unit} is out of range: allowed {lo:g} to {hi:g} {unit}")
+
+
+def whole_ratio(name: str, value: float, per_name: str, per: float) -> int:
+    n = round(value / per)
+    if abs(value / per - n) > 1e-6:
+        raise ValueError(
+            f"{name} = {value:g} s is not a whole number of {per_name} = {per:g} s "
+            f"({value / per:.4f}); choose a multiple of {per:g} s")
+    return int(n)

@@ -1,0 +1,211 @@
+"""The plant: MuJoCo gimbal (assets/sidestick.xml) + four PMSM actuators + input delay.
+
+:class:`PlantChanges` says how the true plant differs from the MJCF (hand mass, inertia scale,
+damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.MjSpec``.
+:class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
+the axis limit (counted) -> transport delay t_d -> the two actuators of the axis share the
+demand equally -> MuJoCo integrates with the load torques applied.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import paths
+from .actuator import PMSM
+from .magnetics.torque_map import TorqueMap
+from .params import Drive, Timing, check_range
+
+AXES = ("pitch", "roll")
+ACTUATORS = ("pitch_a", "pitch_b", "roll_a", "roll_b")
+_MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
+
+
+@dataclass(frozen=True)
+class PlantChanges:
+    """How the true plant differs from the MJCF. ``None`` keeps the MJCF's value."""
+
+    hand_mass: float = 0.0                 # kg at the grip middle point (0 = hands-off)
+    inertia_scale: float = 1.0             # multiplies every moving mass of stick and gimbal
+    damping: float | None = None           # N m s/rad, viscous, both joints
+    friction: float | None = None          # N m, Coulomb, both joints
+
+    def __post_init__(self) -> None:
+        check_range("hand_mass", self.hand_mass, 0.0, 5.0, "kg")
+        check_range("inertia_scale", self.inertia_scale, 0.1, 10.0, "")
+        if self.damping is not None:
+            check_range("damping", self.damping, 0.0, 10.0, "N m s/rad")
+        if self.friction is not None:
+            check_range("friction", self.friction, 0.0, 5.0, "N m")
+
+
+def load_spec(mjcf: str | Path = paths.MJCF) -> mujoco.MjSpec:
+    """Parse the MJCF and check it has what the plant needs, with a clear error if not."""
+    mjcf = Path(mjcf)
+    if not mjcf.is_file():
+        raise FileNotFoundError(f"MJCF file {mjcf} does not exist")
+    try:
+        spec = mujoco.MjSpec.from_file(str(mjcf))
+    except ValueError as exc:
+        raise ValueError(f"MJCF file {mjcf} is malformed: {exc}") from None
+    need = [("joint", n, spec.joint) for n in AXES] + [("actuator", n, spec.actuator)
+                                                      for n in ACTUATORS]
+    need += [("body", "hand", spec.body), ("geom", "hand", spec.geom),
+             ("site", "grip_mid", spec.site)]
+    missing = [f"{kind} '{name}'" for kind, name, find in need if find(name) is None]
+    if missing:
+        raise ValueError(f"MJCF file {mjcf} lacks {', '.join(missing)} (see assets/sidestick.xml)")
+    return spec
+
+
+def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths.MJCF,
+                physics_dt: float | None = None, visual: bool = True) -> mujoco.MjModel:
+    """Compile the MJCF with the changes applied through MjSpec.
+
+    ``visual=False`` drops the purely visual geoms after they have given the bodies their
+    inertia (MuJoCo's ``discardvisual``): the same dynamics, a faster step. The plant steps
+    that model and renders a visual twin.
+    """
+    spec = load_spec(mjcf)
+    spec.compiler.discardvisual = not visual
+    if changes.inertia_scale != 1.0:
+        for geom in spec.geoms:
+            if geom.parent.name in _MOVING_BODIES:
+                if math.isfinite(geom.mass):
+                    geom.mass = geom.mass * changes.inertia_scale
+                else:
+                    geom.density = geom.density * changes.inertia_scale
+    hand = spec.geom("hand")
+    hand.mass = changes.hand_mass
+    if changes.hand_mass == 0.0:
+        hand.rgba = [0.0, 0.0, 0.0, 0.0]  # hands-off: no hand to draw
+    for name in AXES:
+        joint = spec.joint(name)
+        if changes.damping is not None:
+            joint.damping = [changes.damping, 0.0, 0.0]
+        if changes.friction is not None:
+            joint.frictionloss = changes.friction
+    if physics_dt is not None:
+        spec.option.timestep = physics_dt
+    try:
+        return spec.compile()
+    except ValueError as exc:
+        raise ValueError(f"MJCF file {mjcf} does not compile with {changes}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=8)
+def nominal_parameters(mjcf: str = str(paths.MJCF)) -> dict[str, tuple[float, float]]:
+    """(J, B) per axis of the nominal plant (MJCF as written, hands-off) at the centre:
+    J from MuJoCo's joint-space inertia matrix, kg m^2; B the joint damping, N m s/rad."""
+    model = build_model(PlantChanges(), mjcf)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    mass = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass)
+    out = {}
+    for name in AXES:
+        dof = model.joint(name).dofadr[0]
+        out[name] = (float(mass[dof, dof]), float(model.dof_damping[dof]))
+    return out
+
+
+class Plant:
+    """Gimbal, actuators and delay, advanced one control period per :meth:`step`."""
+
+    def __init__(self, changes: PlantChanges, timing: Timing, torque_map: TorqueMap,
+                 drive: Drive, ideal_current_loop: bool = False, mjcf: str | Path = paths.MJCF):
+        self.timing = timing
+        self.changes = changes
+        self.n_sub = timing.substeps
+        self.d = timing.delay_steps
+        self.model = build_model(changes, mjcf, timing.physics_dt, visual=False)
+        self.data = mujoco.MjData(self.model)
+        self._mjcf = mjcf
+        self._visual = None
+        self.actuators = [PMSM(torque_map, drive, timing.control_period, ideal_current_loop)
+                          for _ in ACTUATORS]
+        self.torque_limit = 2 * self.actuators[0].torque_limit  # per axis, two in parallel
+        m = self.model
+        self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
+        self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]
+        self._ctrl = [int(m.actuator(a).id) for a in ACTUATORS]
+        d = self.data  # MjData hands out a new array view per attribute access: keep them
+        self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        self.reset()
+
+    def visual(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """The model with its visual geoms, posed as the plant is now (for rendering)."""
+        if self._visual is None:
+            model = build_model(self.changes, self._mjcf, self.timing.physics_dt, visual=True)
+            self._visual = (model, mujoco.MjData(model))
+        model, data = self._visual
+        data.qpos[:] = self.data.qpos
+        data.qvel[:] = self.data.qvel
+        mujoco.mj_forward(model, data)
+        return model, data
+
+    def reset(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        for act in self.actuators:
+            act.reset()
+        self._buffer = [(0.0, 0.0)] * self.d
+        self._head = 0
+        self.applied = (0.0, 0.0)   # delayed demand reaching the actuators, N m per axis
+        self.saturated = 0          # control periods with a demand beyond the axis limit
+        self.state()
+
+    def state(self) -> tuple[float, float, float, float]:
+        """True (pitch, roll, pitch rate, roll rate), rad and rad/s."""
+        q, v = self._qpos.tolist(), self._qvel.tolist()
+        qa, va = self._qadr, self._vadr
+        self.angles = (q[qa[0]], q[qa[1]])
+        self.rates = (v[va[0]], v[va[1]])
+        return self.angles + self.rates
+
+    def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float) -> None:
+        """One control period: torque demands and load torques (N m) per axis."""
+        lim = self.torque_limit
+        if u_pitch > lim or u_pitch < -lim or u_roll > lim or u_roll < -lim:
+            self.saturated += 1
+            u_pitch = lim if u_pitch > lim else (-lim if u_pitch < -lim else u_pitch)
+            u_roll = lim if u_roll > lim else (-lim if u_roll < -lim else u_roll)
+        if self.d:
+            h = self._head
+            up, ur = self._buffer[h]
+            self._buffer[h] = (u_pitch, u_roll)
+            self._head = h + 1 if h + 1 < self.d else 0
+        else:
+            up, ur = u_pitch, u_roll
+        self.applied = (up, ur)
+        a = self.actuators
+        ctrl = self._ctrl_arr
+        c = self._ctrl
+        if up != 0.0 or not (a[0].idle and a[1].idle):
+            ctrl[c[0]], ctrl[c[1]] = _pair(a[0], a[1], 0.5 * up, self.angles[0], self.rates[0])
+        if ur != 0.0 or not (a[2].idle and a[3].idle):
+            ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1], self.rates[1])
+        frc = self._frc_arr
+        frc[self._vadr[0]] = -load_pitch
+        frc[self._vadr[1]] = -load_roll
+        mujoco.mj_step(self.model, self.data, self.n_sub)
+        self.state()
+
+
+def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:
+    """Step the two actuators of an axis. They share demand, angle and speed, so when they are
+    alike and in the same state the second result equals the first and is copied, not
+    computed again."""
+    alike = (a.i_q == b.i_q and a.temperature == b.temperature and a.map is b.map
+             and a.drive is b.drive and a.ideal == b.ideal)
+    ta = a.step(demand, theta, omega)
+    if alike:
+        b.copy_state(a)
+        return ta, ta
+    return ta, b.step(demand, theta, omega)

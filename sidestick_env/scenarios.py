@@ -1,0 +1,196 @@
+"""Scenarios: references, load torques, true-plant changes and sensor noise.
+
+Each scenario is a frozen dataclass in :data:`SCENARIOS`; every figure in it is printed next to
+the results it shaped. ``random`` draws its plant, load and noise from stated ranges with the
+environment's seed (Monte Carlo).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from .plant import AXES, PlantChanges
+from .params import check_range
+
+DEG = math.pi / 180.0
+TRAVEL = 15 * DEG
+
+
+@dataclass(frozen=True)
+class Step:
+    """theta_ref = initial + amplitude for t >= time (rad, s)."""
+
+    amplitude: float
+    time: float = 0.0
+    initial: float = 0.0
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pos = np.where(t >= self.time - 1e-12, self.initial + self.amplitude, self.initial)
+        return pos, np.zeros_like(t)
+
+    @property
+    def peak(self) -> float:
+        return max(abs(self.initial), abs(self.initial + self.amplitude))
+
+    @property
+    def scale(self) -> float:
+        """The size errors are reported against (the step), rad."""
+        return abs(self.amplitude)
+
+
+@dataclass(frozen=True)
+class Sine:
+    """theta_ref = amplitude sin(2 pi frequency t) (rad, Hz)."""
+
+    amplitude: float
+    frequency: float
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w = 2 * math.pi * self.frequency
+        return self.amplitude * np.sin(w * t), self.amplitude * w * np.cos(w * t)
+
+    @property
+    def peak(self) -> float:
+        return abs(self.amplitude)
+
+    @property
+    def scale(self) -> float:
+        return abs(self.amplitude)
+
+
+@dataclass(frozen=True)
+class LoadStep:
+    """Load torque T_load = magnitude for t >= time (N m, s); it opposes positive motion."""
+
+    magnitude: float
+    time: float
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        return np.where(t >= self.time - 1e-12, self.magnitude, 0.0)
+
+
+@dataclass(frozen=True)
+class Noise:
+    """White measurement noise: standard deviations of angle (rad) and rate (rad/s)."""
+
+    angle: float = 0.0
+    rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_range("noise.angle", self.angle, 0.0, 0.1, "rad")
+        check_range("noise.rate", self.rate, 0.0, 10.0, "rad/s")
+
+
+@dataclass(frozen=True)
+class RandomRanges:
+    """Uniform ranges the ``random`` scenario draws from (each a (low, high) pair)."""
+
+    inertia_scale: tuple[float, float] = (0.8, 1.3)
+    hand_mass: tuple[float, float] = (0.0, 0.45)        # kg
+    damping: tuple[float, float] = (0.03, 0.08)         # N m s/rad
+    load: tuple[float, float] = (-0.5, 0.5)             # N m
+    load_time: tuple[float, float] = (0.3, 0.7)         # s
+    noise_angle: tuple[float, float] = (0.0, 2e-4)      # rad
+    noise_rate: tuple[float, float] = (0.0, 5e-3)       # rad/s
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One experiment: what the stick is asked to do and what the true plant is."""
+
+    name: str
+    description: str
+    duration: float                                   # s
+    references: Mapping[str, Step | Sine]             # per controlled axis
+    loads: Mapping[str, LoadStep] = field(default_factory=dict)
+    plant: PlantChanges = PlantChanges()
+    noise: Noise = Noise()
+    randomize: RandomRanges | None = None
+    source: str = ""                                  # which paper figure, or "ours"
+
+    def __post_init__(self) -> None:
+        check_range("duration", self.duration, 1e-3, 3600.0, "s")
+        if not self.references:
+            raise ValueError(f"scenario {self.name!r}: at least one axis needs a reference")
+        for axis in list(self.references) + list(self.loads):
+            if axis not in AXES:
+                raise ValueError(f"scenario {self.name!r}: unknown axis {axis!r}; allowed {AXES}")
+        for axis, ref in self.references.items():
+            if ref.peak > TRAVEL + 1e-9:
+                raise ValueError(f"scenario {self.name!r}: {axis} reference peak "
+                                 f"{ref.peak / DEG:.2f} deg exceeds the +-15 deg travel")
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """Controlled axes, in the fixed order pitch, roll."""
+        return tuple(a for a in AXES if a in self.references)
+
+    def realize(self, rng: np.random.Generator) -> "Scenario":
+        """A concrete scenario: itself, or for a randomised one a draw from its ranges."""
+        if self.randomize is None:
+            return self
+        r = self.randomize
+
+        def u(lo_hi: tuple[float, float]) -> float:
+            return float(rng.uniform(*lo_hi))
+
+        plant = PlantChanges(hand_mass=u(r.hand_mass), inertia_scale=u(r.inertia_scale),
+                             damping=u(r.damping), friction=self.plant.friction)
+        loads = {axis: LoadStep(u(r.load), u(r.load_time)) for axis in self.references}
+        return dataclasses.replace(self, plant=plant, loads=loads,
+                                   noise=Noise(u(r.noise_angle), u(r.noise_rate)),
+                                   randomize=None)
+
+    def sample(self, t: np.ndarray) -> dict[str, np.ndarray]:
+        """References (rad, rad/s) and load (N m) of every axis at times t."""
+        out = {}
+        for axis in AXES:
+            ref = self.references.get(axis)
+            pos, vel = ref.sample(t) if ref is not None else (np.zeros_like(t), np.zeros_like(t))
+            load = self.loads.get(axis)
+            out[f"{axis}_ref"] = pos
+            out[f"{axis}_ref_rate"] = vel
+            out[f"{axis}_load"] = load.sample(t) if load is not None else np.zeros_like(t)
+        return out
+
+    def summary(self) -> dict:
+        """Every figure of the scenario, JSON-ready."""
+        return dataclasses.asdict(self) | {"axes": list(self.axes)}
+
+
+PAPER_STEP = 0.261  # rad, the paper's 15 deg step
+DISTURBANCE = 0.5   # N m load step of `disturbed` (assumed; the paper gives no magnitude)
+
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
+    Scenario("nominal_step", "pitch step 0 -> 0.261 rad at t = 0, nominal plant (paper Fig. 9)",
+             1.0, {"pitch": Step(PAPER_STEP)}, source="paper Fig. 9"),
+    Scenario("disturbed",
+             "the step with true J and J/B 25 % above nominal and a 0.5 N m load step at "
+             "t = 0.4 s (paper Fig. 11)",
+             1.0, {"pitch": Step(PAPER_STEP)}, {"pitch": LoadStep(DISTURBANCE, 0.4)},
+             plant=PlantChanges(inertia_scale=1.25), source="paper Fig. 11"),
+    Scenario("pilot_inertia", "the step with the pilot's hand on the grip (0.45 kg, rho ~ 1)",
+             1.0, {"pitch": Step(PAPER_STEP)}, plant=PlantChanges(hand_mass=0.45),
+             source="paper §3.4 (pilot inertia as main disturbance)"),
+    Scenario("sine_tracking", "pitch tracks +-10 deg at 0.5 Hz for 4 s",
+             4.0, {"pitch": Sine(10 * DEG, 0.5)}, source="ours"),
+    Scenario("two_axis", "simultaneous steps: pitch 0 -> 0.261 rad, roll 0 -> -0.175 rad",
+             1.0, {"pitch": Step(PAPER_STEP), "roll": Step(-10 * DEG)}, source="ours"),
+    Scenario("random", "the step with J, B, hand mass, load and noise drawn per episode",
+             1.0, {"pitch": Step(PAPER_STEP)}, randomize=RandomRanges(), source="ours"),
+]}
+
+
+def get_scenario(name: str | Scenario) -> Scenario:
+    """A scenario by name (or the scenario itself), with a clear error for an unknown name."""
+    if isinstance(name, Scenario):
+        return name
+    try:
+        return SCENARIOS[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown scenario {name!r}; available: {', '.join(SCENARIOS)}") from None
