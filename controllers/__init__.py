@@ -9,22 +9,39 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
+from .camacho import CamachoSMC
 from .lqr import LQR, dlqr_gain
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
-REGISTRY: dict[str, Callable[..., Any]] = {
-    "lqr": LQR,
+# name -> (class, constructor options, one-line description)
+REGISTRY: dict[str, tuple[Callable[..., Any], dict[str, Any], str]] = {
+    "lqr": (LQR, {}, "LQR, exact state predictor"),
+    "lqr_smith": (LQR, {"predictor": "smith"}, "LQR, the paper's Smith predictor (eq. 19-20)"),
+    "camacho": (CamachoSMC, {}, "Camacho SMC, integrating variant (Smith predictor)"),
+    "camacho_fopdt": (CamachoSMC, {"variant": "fopdt"}, "Camacho SMC, literal FOPDT law"),
+    "aosmc": (AdaptiveOptimalSMC, {},
+              "adaptive optimal SMC, filtered Smith predictor, rho estimated online"),
+    "aosmc_smith": (AdaptiveOptimalSMC, {"predictor": "smith", "rho_source": "oracle"},
+                    "adaptive optimal SMC as printed: Smith predictor, rho from the true J"),
+    "aosmc_exact": (AdaptiveOptimalSMC, {"predictor": "exact"},
+                    "adaptive optimal SMC, exact state predictor, rho estimated online"),
+    "aosmc_oracle": (AdaptiveOptimalSMC, {"rho_source": "oracle"},
+                     "adaptive optimal SMC, filtered Smith predictor, rho from the true J"),
 }
 
 
 def make(name: str, **options: Any):
-    """A controller by registry name, with options passed to its constructor."""
+    """A controller by registry name; options override the registered ones."""
     try:
-        factory = REGISTRY[name]
+        cls, preset, _ = REGISTRY[name]
     except KeyError:
         raise ValueError(f"unknown controller {name!r}; available: {', '.join(REGISTRY)}") from None
-    return factory(**options)
+    policy = cls(**(preset | options))
+    policy.name = name
+    return policy
 
 
-__all__ = ["LQR", "REGISTRY", "make", "dlqr_gain", "PREDICTORS", "ExactPredictor",
-           "SmithPredictor", "FilteredSmithPredictor"]
+__all__ = ["LQR", "CamachoSMC", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
+           "dlqr_gain", "PREDICTORS", "ExactPredictor", "SmithPredictor",
+           "FilteredSmithPredictor"]

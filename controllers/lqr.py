@@ -71,3 +71,11 @@ class LQR:
 
     def telemetry(self) -> dict[str, float]:
         return self._tel
+
+    def steady_offset(self, model: PlantModel, w: float) -> float:
+        """Theory: the steady error r - theta (rad) a constant load torque w (N m) leaves on
+        the nominal plant at rest. With u = w and the predictor's bias (p1, p2):
+        K1 (r - theta - p1) - K2 p2 = w."""
+        k1, k2 = self.gain(model).ravel()
+        p1, p2 = make_predictor(self.predictor_name, model).bias_at_rest(w)
+        return p1 + (w + k2 * p2) / k1

@@ -6,7 +6,8 @@ inputs already sent (DESIGN §5). All run on Python floats, O(1) per step.
 * ``smith``: the paper's eq. 19-20: a delay-free model x* driven by u, corrected by the measured
   angle minus the delayed model angle; the rate is the model's.
 * ``filtered_smith``: the Smith predictor whose correction ``y - x1*(k-d)`` passes through
-  ``F(s) = (1 + beta s) / (1 + T_f s)^2``, ``beta = 2 T_f + t_d`` (Normey-Rico and Camacho), so
+  ``F(s) = (1 + beta s) / (1 + T_f s)^2``, ``beta = 2 T_f + t_d`` (Normey-Rico and Camacho; plus
+  T_s / 2 for the zero-order hold of its discretisation), so
   that a constant load torque on the integrating plant leaves no steady offset; the rate is
   corrected by the filtered derivative of the same error.
 """
@@ -55,10 +56,18 @@ class ExactPredictor:
         self.gdh = gdh.ravel().tolist()
         self.u = _Ring(dm.d)
         self.z0 = self.z1 = 0.0
+        zsum = sum((np.linalg.matrix_power(dm.G, j) @ dm.H for j in range(dm.d)),
+                   np.zeros((2, 1)))
+        self._z_of = lambda w: (float(zsum[0, 0] * w), float(zsum[1, 0] * w))
 
     def predict(self, theta: float, omega: float) -> tuple[float, float]:
         g = self.gd
         return (g[0] * theta + g[1] * omega + self.z0, g[2] * theta + g[3] * omega + self.z1)
+
+    def bias_at_rest(self, w: float) -> tuple[float, float]:
+        """x_hat(k+d) - x(k) with the plant at rest holding a constant load w (input u = w):
+        the model's response to w over the delay, sum_j G^{j-1} H w."""
+        return self._z_of(w)
 
     def push(self, u: float) -> None:
         old = self.u.shift(u)
@@ -75,8 +84,13 @@ class SmithPredictor:
         dm = model.discrete()
         self.g = dm.G.ravel().tolist()
         self.h = dm.H.ravel().tolist()
-        self.d = dm.d
+        self.d, self.dt, self.B = dm.d, dm.dt, model.B
         self.s = None  # delay-free model state x*, set from the first measurement
+
+    def bias_at_rest(self, w: float) -> tuple[float, float]:
+        """At rest under a constant load w the delay-free model runs at w/B, so the prediction
+        leads the measured angle by t_d w/B and its rate is w/B (eq. 19-20)."""
+        return self.d * self.dt * w / self.B, w / self.B
 
     def _start(self, theta: float, omega: float) -> None:
         self.s = [theta, omega]
@@ -108,7 +122,9 @@ class FilteredSmithPredictor(SmithPredictor):
         if not (tf > 0 and math.isfinite(tf)):
             raise ValueError(f"filter_time = {tf!r} s must be > 0")
         self.filter_time = tf
-        beta = 2 * tf + model.delay
+        # beta = 2 T_f + t_d gives F a DC lead of t_d; the zero-order hold below lags by half a
+        # period, which beta makes up too, so the lead is exactly d samples in discrete time
+        beta = 2 * tf + model.delay + model.dt / 2
         # F(s) = (1 + beta s)/(1 + tf s)^2 as a state space, exact ZOH discretisation
         a = np.array([[0.0, 1.0], [-1.0 / tf ** 2, -2.0 / tf]])
         b = np.array([[0.0], [1.0 / tf ** 2]])
@@ -122,6 +138,10 @@ class FilteredSmithPredictor(SmithPredictor):
         self.fb = e[:2, 2].tolist()
         self.beta = beta
         self.f = [0.0, 0.0]  # filter state (output, its derivative) of 1/(1 + tf s)^2
+
+    def bias_at_rest(self, w: float) -> tuple[float, float]:
+        """The filter's unit DC gain and its lead beta = 2 T_f + t_d cancel both biases."""
+        return 0.0, 0.0
 
     def predict(self, theta: float, omega: float) -> tuple[float, float]:
         if self.s is None:

@@ -81,6 +81,50 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .experiments import compare, plots
+    from .experiments.report import assumptions_table, metrics_table, table
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_writable(out / "metrics.json", "--out")
+    show = compare.progress_printer()
+    comp = compare.run(args.scenarios, args.controllers, sweep=args.sweep, seed=args.seed,
+                       progress=show)
+    found = compare.claims(comp)
+    offsets = compare.smith_offset() if args.offset else None
+    for s in comp.scenarios:
+        print(f"\n== {s}: {compare.get_scenario(s).description}")
+        print(metrics_table(comp.metrics[s]))
+    print("\n== The paper's claims (§4) against this simulation")
+    print(table(["claim", "scenario", "paper", "ours", "verdict"],
+                [[c.claim, c.scenario, c.paper, c.ours, c.verdict] for c in found]))
+    for c in found:
+        if c.reason:
+            print(f"  - {c.claim} ({c.scenario}): {c.verdict}: {c.reason}")
+    if offsets:
+        print("\n== Steady offset under a constant load (constant_load scenario, "
+              f"w = {next(iter(offsets.values()))['load']:g} N m)")
+        print(table(["controller", "predictor", "measured r - theta (rad)", "theory (rad)",
+                     "t_d w / B (rad)"],
+                    [[n, o["predictor"], o["offset_measured"], o["offset_theory"],
+                      o["t_d_w_over_B"]] for n, o in offsets.items()]))
+    if comp.sweep:
+        print(f"\n== Robustness: {args.sweep} seeded random episodes per controller")
+        print(table(["controller", "mean RMS %", "worst RMS %", "mean RMS vs r(t-t_d) %",
+                     "worst RMS vs r(t-t_d) %"],
+                    [[c, v["rms_mean"], v["rms_worst"], v["rms_delayed_mean"],
+                      v["rms_delayed_worst"]] for c, v in comp.sweep.items()]))
+    first = next(iter(comp.runs.values()))
+    print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
+    print(assumptions_table(first.meta["assumptions"]))
+    written = [compare.save(comp, out, found, offsets)] + plots.write_figures(comp, out)
+    print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -98,6 +142,19 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--json", default=None, help="write trajectory and metrics here")
     rp.set_defaults(func=cmd_run)
+
+    from .experiments.compare import DEFAULT_CONTROLLERS, DEFAULT_SCENARIOS
+
+    cp = sub.add_parser("compare", help="the paper's controller comparison, claims and figures")
+    cp.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
+    cp.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS))
+    cp.add_argument("--out", default="results", help="folder for metrics.json and figures")
+    cp.add_argument("--sweep", type=int, default=0, metavar="N",
+                    help="also N seeded random episodes per controller")
+    cp.add_argument("--no-offset", dest="offset", action="store_false",
+                    help="skip the Smith predictor offset study")
+    cp.add_argument("--seed", type=int, default=0)
+    cp.set_defaults(func=cmd_compare)
     return ap
 
 

@@ -57,7 +57,7 @@ from . import paths
 from .magnetics.torque_map import TorqueMap
 from .model import PlantModel
 from .params import Drive, Timing, describe
-from .plant import ACTUATORS, AXES, Plant, nominal_parameters
+from .plant import AXES, Plant, inertia_and_damping, nominal_parameters
 from .scenarios import Scenario, get_scenario
 
 
@@ -150,6 +150,14 @@ class SidestickEnv(gym.Env):
 
     def nominal_models(self) -> tuple[PlantModel, ...]:
         return tuple(self.nominal_model(a) for a in self.axes)
+
+    def true_model(self, axis: str | None = None) -> PlantModel:
+        """The true plant of this episode as a PlantModel (J and B from the compiled, changed
+        MJCF at the centre): for oracle studies only; a real controller does not know it."""
+        nominal = self.nominal_model(axis)
+        j, b = inertia_and_damping(self.plant.model)[nominal.axis]
+        return PlantModel(J=j, B=b, delay=nominal.delay, dt=nominal.dt,
+                          torque_limit=nominal.torque_limit, axis=nominal.axis)
 
     def assumptions(self) -> list[dict[str, Any]]:
         """Every assumed figure that shapes this environment's results."""

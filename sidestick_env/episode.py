@@ -84,7 +84,9 @@ def run_episode(env, policy, seed: int | None = None,
                 progress: Callable[[int, int], None] | None = None) -> Trajectory:
     """Run ``policy`` on ``env`` (``Sidestick-v0``, wrapped or not) for one whole episode.
 
-    A single-axis policy on a multi-axis scenario gets one copy per axis (:class:`PerAxis`).
+    A single-axis policy on a multi-axis scenario gets one copy per axis (:class:`PerAxis`). A
+    policy with an ``observe_truth(model)`` method is told the true plant after its reset (the
+    oracle hook of the paper's literal adaptive law).
     ``progress(k, n)`` is called every 100 steps.
     """
     base = env.unwrapped
@@ -96,6 +98,9 @@ def run_episode(env, policy, seed: int | None = None,
         if not isinstance(policy, PerAxis):
             policy = PerAxis(policy, len(models))
         policy.reset(models)
+    if hasattr(policy, "observe_truth"):  # oracle studies only (see AdaptiveOptimalSMC)
+        truth = tuple(base.true_model(a) for a in base.axes)
+        policy.observe_truth(truth[0] if len(truth) == 1 else truth)
     n = base._n_steps
     snaps = [base.snapshot()]
     demand, observed, rewards, tel = [], [], [], []

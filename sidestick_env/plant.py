@@ -101,9 +101,13 @@ def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths
 
 @functools.lru_cache(maxsize=8)
 def nominal_parameters(mjcf: str = str(paths.MJCF)) -> dict[str, tuple[float, float]]:
-    """(J, B) per axis of the nominal plant (MJCF as written, hands-off) at the centre:
-    J from MuJoCo's joint-space inertia matrix, kg m^2; B the joint damping, N m s/rad."""
-    model = build_model(PlantChanges(), mjcf)
+    """(J, B) per axis of the nominal plant (MJCF as written, hands-off) at the centre."""
+    return inertia_and_damping(build_model(PlantChanges(), mjcf, visual=False))
+
+
+def inertia_and_damping(model: mujoco.MjModel) -> dict[str, tuple[float, float]]:
+    """(J, B) per axis at the centre: J from MuJoCo's joint-space inertia matrix, kg m^2;
+    B the joint damping, N m s/rad."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     mass = np.zeros((model.nv, model.nv))

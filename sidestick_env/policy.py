@@ -47,6 +47,11 @@ class PerAxis:
         for p, m in zip(self.policies, models):
             p.reset(m)
 
+    def observe_truth(self, models: Sequence[PlantModel]) -> None:
+        for p, m in zip(self.policies, models):
+            if hasattr(p, "observe_truth"):
+                p.observe_truth(m)
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return np.concatenate([np.asarray(p(obs[4 * i:4 * i + 4]), dtype=float).reshape(1)
                                for i, p in enumerate(self.policies)])

@@ -165,6 +165,8 @@ class Scenario:
 
 PAPER_STEP = 0.261  # rad, the paper's 15 deg step
 DISTURBANCE = 0.5   # N m load step of `disturbed` (assumed; the paper gives no magnitude)
+SMALL_LOAD = 0.05   # N m constant load of `constant_load`: small enough that t_d w / B stays
+                    # inside the travel, so the Smith predictor's steady offset can be measured
 
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
     Scenario("nominal_step", "pitch step 0 -> 0.261 rad at t = 0, nominal plant (paper Fig. 9)",
@@ -181,6 +183,11 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
              4.0, {"pitch": Sine(10 * DEG, 0.5)}, source="ours"),
     Scenario("two_axis", "simultaneous steps: pitch 0 -> 0.261 rad, roll 0 -> -0.175 rad",
              1.0, {"pitch": Step(PAPER_STEP), "roll": Step(-10 * DEG)}, source="ours"),
+    Scenario("constant_load",
+             "the step with a constant 0.05 N m load from t = 0.4 s, 4 s: the steady offset "
+             "a predictor leaves on the integrating plant",
+             4.0, {"pitch": Step(PAPER_STEP)}, {"pitch": LoadStep(SMALL_LOAD, 0.4)},
+             source="ours (DESIGN §5)"),
     Scenario("random", "the step with J, B, hand mass, load and noise drawn per episode",
              1.0, {"pitch": Step(PAPER_STEP)}, randomize=RandomRanges(), source="ours"),
 ]}

@@ -1,0 +1,198 @@
+"""The paper's adaptive optimal sliding mode controller with its delay-ahead predictor (§3).
+
+Corrected as in DESIGN §5, on the nominal model (G, H, d) with the LQR gain K of the DARE and
+A_c = G - H K, on the error of the predicted state, x~(k) = x_hat(k+d) - x_ref(k):
+
+* surface (eq. 24, consistent form): ``sigma(k) = K [x~(k) - x~(0) - sum_{i<k} (A_c - I) x~(i)]``,
+  so sigma(0) = 0 (no reaching phase); in N m;
+* equivalent control: the input that keeps sigma constant under the nominal model,
+  ``sigma(k+1) = sigma(k) + K H (u + K x~)``, i.e. the LQR law ``u_eq = -K x~``;
+* switching part (eq. 29, smoothed): ``u_sw = -(K H)^{-1} rho T_rho sigma / (|sigma| + delta)``,
+  so that sigma(k+1) = sigma(k) (1 - rho T_rho / (|sigma| + delta)) under the nominal model
+  (the sign that drives sigma to zero). rho is per unit of ``T_rho`` (1 N m by default, the
+  paper's implicit unit);
+* adaptive rho (eq. 31): ``rho = |J - J_nom| / J_nom <= 1`` with J the true inertia
+  (``rho_source="oracle"``, the paper's literal reading: the controller is told J, see
+  :meth:`observe_truth`) or estimated online by recursive least squares on the velocity model
+  (``rho_source="estimate"``, the default: a real controller does not know J), or a fixed
+  ``rho`` (``rho_source="fixed"``). With rho = 0 the law is the LQR law: no integral action,
+  so a load is rejected only as far as rho > 0;
+* reaching condition (eq. 35): ``|K H u_sw| <= |sigma|``, checked every step (telemetry
+  ``reaching_ok``) and counted.
+
+``delta``: eq. 35 holds for every sigma only if delta >= rho T_rho, so the default delta = 1 N m
+(= the largest rho T_rho) keeps it; the paper's "delta << 1" breaks it near the surface and makes
+u chatter (try ``delta=0.01``). ``literal_gain=True`` uses the paper's factor-2 K (eq. 23).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sidestick_env.model import PlantModel
+
+from .lqr import DEFAULT_Q, DEFAULT_R, LQR
+from .predictors import make_predictor
+
+
+class InertiaEstimator:
+    """Inertia from measured motion: scalar recursive least squares on block differences.
+
+    Over a block of n = ``window`` periods the velocity model gives
+    ``omega(k+n) - omega(k) = a D + n c`` with ``D = sum (u(k+i-d) - B omega(k+i))``,
+    a = T_s / J and c = -T_s w / J for a load w. Differencing two consecutive blocks removes a
+    constant (or slowly varying) load: ``dy = a dD``, so a load held steady cannot pass for
+    inertia. Blocks (10 ms by default) make it insensitive to the current loop's
+    sub-millisecond lag. It updates only when ``|dD| > excitation * n`` (N m s/T_s, i.e. the
+    drive torque changed by more than ``excitation`` N m), with forgetting ``lam`` per update,
+    keeps J within [J_nom/4, 4 J_nom], and weighs its prior (a within 50 %) against a block
+    residual of ``noise`` rad/s.
+    """
+
+    def __init__(self, model: PlantModel, window: int = 10, lam: float = 0.98,
+                 excitation: float = 0.05, noise: float = 2e-3):
+        self.dt, self.B, self.J_nom = model.dt, model.B, model.J
+        self.window, self.lam, self.excitation = window, lam, excitation
+        self.a = model.dt / model.J
+        self.P = (0.5 * self.a / noise) ** 2
+        self.u_hist = [0.0] * model.d
+        self.head = 0
+        self.omega0 = None
+        self.drive = 0.0
+        self.n = 0
+        self.last = None  # (dy, D) of the previous block
+
+    @property
+    def J(self) -> float:
+        return self.dt / self.a
+
+    def update(self, omega: float, u: float) -> float:
+        """Feed the measured rate now and the input sent now; return the inertia estimate."""
+        if self.u_hist:
+            u_delayed = self.u_hist[self.head]
+            self.u_hist[self.head] = u
+            self.head = self.head + 1 if self.head + 1 < len(self.u_hist) else 0
+        else:
+            u_delayed = u
+        if self.omega0 is None:
+            self.omega0 = omega
+        elif self.n == self.window:
+            block = (omega - self.omega0, self.drive)
+            if self.last is not None:
+                self._fit(block[0] - self.last[0], block[1] - self.last[1])
+            self.last = block
+            self.omega0, self.drive, self.n = omega, 0.0, 0
+        self.drive += u_delayed - self.B * omega
+        self.n += 1
+        return self.J
+
+    def _fit(self, y: float, x: float) -> None:
+        if abs(x) <= self.excitation * self.window:
+            return
+        g = self.P * x / (self.lam + x * self.P * x)
+        lo, hi = self.dt / (4 * self.J_nom), 4 * self.dt / self.J_nom
+        self.a = min(max(self.a + g * (y - self.a * x), lo), hi)
+        self.P = (self.P - g * x * self.P) / self.lam
+
+
+class AdaptiveOptimalSMC(LQR):
+    """The paper's adaptive optimal SMC; see the module docstring for every equation."""
+
+    name = "aosmc"
+
+    def __init__(self, q: tuple[float, float] = DEFAULT_Q, r: float = DEFAULT_R,
+                 predictor: str = "filtered_smith", rho_source: str = "estimate",
+                 delta: float = 1.0, rho_scale: float = 1.0, rho_max: float = 1.0,
+                 true_inertia: float | None = None, rho: float = 0.0,
+                 literal_gain: bool = False):
+        super().__init__(q, r, predictor, literal_gain)
+        if rho_source not in ("estimate", "oracle", "fixed"):
+            raise ValueError(f"rho_source = {rho_source!r}: allowed 'estimate', 'oracle' "
+                             f"or 'fixed' (with rho=)")
+        if not (isinstance(rho, (int, float)) and 0 <= rho <= rho_max):
+            raise ValueError(f"rho = {rho!r} must be within [0, rho_max = {rho_max}]")
+        self.rho_fixed = float(rho)
+        for name, value in (("delta", delta), ("rho_scale", rho_scale), ("rho_max", rho_max)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be a finite number > 0")
+        self.rho_source, self.delta, self.rho_scale, self.rho_max = (
+            rho_source, float(delta), float(rho_scale), float(rho_max))
+        self.true_inertia = true_inertia
+
+    def steady_offset(self, model: PlantModel, w: float) -> float:
+        """Theory: with rho > 0 the surface integrates K (A_c - I) x~, which is zero at rest
+        only where (A_c - I) row . x~ = 0: r - theta = p1 + (m2 / m1) p2 with the predictor's
+        bias (p1, p2) and m = K (A_c - I). With rho = 0 the law is the LQR law."""
+        rho = {"fixed": self.rho_fixed, "oracle": self._rho_of(self.true_inertia or model.J)
+               }.get(self.rho_source)
+        if rho == 0.0:
+            return super().steady_offset(model, w)
+        dm = model.discrete()
+        K = self.gain(model)
+        m1, m2 = (K @ (dm.G - dm.H @ K - np.eye(2))).ravel()
+        p1, p2 = make_predictor(self.predictor_name, model).bias_at_rest(w)
+        return p1 + m2 / m1 * p2
+
+    def params(self) -> dict:
+        return super().params() | {"rho_source": self.rho_source, "rho": self.rho_fixed,
+                                   "delta": self.delta,
+                                   "rho_scale": self.rho_scale, "rho_max": self.rho_max,
+                                   "true_inertia": self.true_inertia}
+
+    def observe_truth(self, true_model: PlantModel) -> None:
+        """The oracle hook: told the true plant (used only with ``rho_source="oracle"``)."""
+        if self.rho_source == "oracle":
+            self.true_inertia = true_model.J
+            self._rho = self._rho_of(true_model.J)
+
+    def _rho_of(self, J: float) -> float:
+        return min(self.rho_max, abs(J - self.J_nom) / self.J_nom)
+
+    def reset(self, model: PlantModel) -> None:
+        super().reset(model)
+        dm = model.discrete()
+        K = self.K
+        Ac = dm.G - dm.H @ K
+        self._m = (K @ (Ac - np.eye(2))).ravel().tolist()
+        self._kh = float((K @ dm.H)[0, 0])
+        self.J_nom = model.J
+        self._estimator = InertiaEstimator(model) if self.rho_source == "estimate" else None
+        self._rho = self.rho_fixed if self.rho_source == "fixed" else 0.0
+        if self.rho_source == "oracle" and self.true_inertia is not None:
+            self._rho = self._rho_of(self.true_inertia)
+        self._c = None  # K x~(0) + sum K (A_c - I) x~(i)
+        self.reaching_violations = 0
+        self._tel = {}
+
+    def __call__(self, obs) -> np.ndarray:
+        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        x1, x2 = self.predictor.predict(theta, omega)
+        e1, e2 = x1 - ref, x2 - ref_rate
+        k1, k2 = self._k
+        kx = k1 * e1 + k2 * e2
+        if self._c is None:
+            self._c = kx
+        sigma = kx - self._c
+        m = self._m
+        self._c += m[0] * e1 + m[1] * e2
+        if self._estimator is not None:
+            J = self._estimator.J
+            self._rho = self._rho_of(J)
+        u_eq = -kx
+        gain = self._rho * self.rho_scale
+        u_sw = -gain * sigma / (abs(sigma) + self.delta) / self._kh
+        reaching_ok = abs(self._kh * u_sw) <= abs(sigma) + 1e-12
+        if not reaching_ok:
+            self.reaching_violations += 1
+        u = u_eq + u_sw
+        lim = self.limit
+        applied = lim if u > lim else (-lim if u < -lim else u)
+        self.predictor.push(applied)
+        if self._estimator is not None:
+            self._estimator.update(omega, applied)
+        self._tel = {"sigma": sigma, "rho": self._rho, "theta_pred": x1, "omega_pred": x2,
+                     "u_eq": u_eq, "u_switch": u_sw, "reaching_ok": float(reaching_ok),
+                     "u": u}
+        return np.array([u])

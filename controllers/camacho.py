@@ -1,0 +1,93 @@
+"""Camacho's sliding mode controller, tuned by its own published rules (DESIGN §5).
+
+FOPDT model ``K e^{-t0 s} / (tau s + 1)`` of the velocity loop: K = 1/B, tau = J/B, t0 = t_d.
+Camacho & Smith (2000): surface ``S = sign(K) [-dX/dt + lam1 e + lam0 int e dt]``, law
+``U = (t0 tau / K) [X / (t0 tau) + lam0 e] + K_D S / (|S| + delta)``, tuning
+``lam1 = (t0 + tau) / (t0 tau)``, ``lam0 = lam1^2 / 4`` (the bound, critical damping of the
+surface), ``K_D = (0.51 / |K|) (tau / t0)^0.76``, ``delta = 0.68 + 0.12 |K| K_D lam1``.
+
+* ``variant="integrating"`` (default): the position plant ``K / (s (tau s + 1))`` is integrating,
+  for which the Camacho family's integrating variant (Camacho & De la Cruz 2004) puts the same
+  surface on the Smith-predicted output X_p and uses ``lam1 = 1 / tau``, ``lam0 = lam1^2 / 4``;
+  its continuous part becomes ``U_C = (tau / K) lam0 e_p = J lam0 e_p``. K_D and delta follow the
+  2000 rules above with the same K, tau, t0 (and this lam1). The predictor (``smith`` by default)
+  gives X_p and its rate.
+* ``variant="fopdt"``: the 2000 law literally, X the measured angle and dX/dt its rate, the
+  FOPDT figures of the velocity loop; it ignores that position integrates (kept to show it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sidestick_env.model import PlantModel
+
+from .predictors import PREDICTORS, make_predictor
+
+
+class CamachoSMC:
+    name = "camacho"
+
+    def __init__(self, variant: str = "integrating", predictor: str = "smith"):
+        if variant not in ("integrating", "fopdt"):
+            raise ValueError(f"variant = {variant!r}: allowed 'integrating' or 'fopdt'")
+        if predictor not in PREDICTORS:
+            raise ValueError(f"predictor = {predictor!r}; available: {', '.join(PREDICTORS)}")
+        self.variant, self.predictor_name = variant, predictor
+        self.gains: dict[str, float] = {}
+
+    def params(self) -> dict:
+        return {"variant": self.variant, "predictor": self.predictor_name, **self.gains}
+
+    @staticmethod
+    def tuning(model: PlantModel, variant: str = "integrating") -> dict[str, float]:
+        """K, tau, t0 of the velocity loop and the rule-tuned lam1, lam0, K_D, delta."""
+        if model.B <= 0 or model.delay <= 0:
+            raise ValueError("Camacho's rules need B > 0 and t_d > 0 (FOPDT with dead time)")
+        K, tau, t0 = 1.0 / model.B, model.J / model.B, model.delay
+        lam1 = 1.0 / tau if variant == "integrating" else (t0 + tau) / (t0 * tau)
+        lam0 = lam1 ** 2 / 4
+        kd = 0.51 / abs(K) * (tau / t0) ** 0.76
+        delta = 0.68 + 0.12 * abs(K) * kd * lam1
+        return {"K": K, "tau": tau, "t0": t0, "lambda1": lam1, "lambda0": lam0, "K_D": kd,
+                "delta": delta}
+
+    def reset(self, model: PlantModel) -> None:
+        self.gains = g = self.tuning(model, self.variant)
+        self.limit = model.torque_limit
+        self.dt = model.dt
+        self.J = model.J
+        self.sign = math.copysign(1.0, g["K"])
+        self.integral = 0.0
+        self.predictor = (make_predictor(self.predictor_name, model)
+                          if self.variant == "integrating" else None)
+        self._tel = {}
+
+    def __call__(self, obs) -> np.ndarray:
+        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        g = self.gains
+        if self.predictor is not None:
+            x, v = self.predictor.predict(theta, omega)
+        else:
+            x, v = theta, omega
+        e = ref - x
+        self.integral += e * self.dt
+        s = self.sign * (-(v - ref_rate) + g["lambda1"] * e + g["lambda0"] * self.integral)
+        if self.variant == "integrating":
+            u_c = self.J * g["lambda0"] * e
+        else:
+            t0tau = g["t0"] * g["tau"]
+            u_c = t0tau / g["K"] * (x / t0tau + g["lambda0"] * e)
+        u_sw = g["K_D"] * s / (abs(s) + g["delta"])
+        u = u_c + u_sw
+        if self.predictor is not None:
+            lim = self.limit
+            self.predictor.push(lim if u > lim else (-lim if u < -lim else u))
+        self._tel = {"sigma": s, "theta_pred": x, "omega_pred": v, "u_eq": u_c,
+                     "u_switch": u_sw, "u": u}
+        return np.array([u])
+
+    def telemetry(self) -> dict[str, float]:
+        return self._tel

@@ -1,0 +1,301 @@
+"""The paper's controller comparison (§4), its claims checked one by one, and the Smith offset.
+
+:func:`run` runs every controller on every scenario; :func:`claims` turns the metrics into the
+paper's claims, each with our figure and a verdict; :func:`smith_offset` measures the steady
+offset the predictors leave under a constant load torque against its theory (DESIGN §5).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+import controllers
+
+from ..episode import Trajectory, run_episode
+from ..scenarios import get_scenario
+from . import metrics
+
+DEFAULT_SCENARIOS = ("nominal_step", "disturbed")
+DEFAULT_CONTROLLERS = ("lqr", "lqr_smith", "camacho", "camacho_fopdt", "aosmc", "aosmc_smith")
+PROPOSED, LQR, CAMACHO = "aosmc", "lqr", "camacho"
+PAPER = {"rms_proposed": 1.2, "rms_camacho": 21.0}  # %, paper Remark 4.1
+AGREE = 1.5            # a paper figure is reproduced if ours is within this factor of it
+SAME = 0.05            # relative difference under which two figures count as the same
+HEAVY_OVERSHOOT = 10.0  # %, what "heavy overshoot" is taken to mean
+REACHED = 0.02         # the surface counts as reached when |sigma| <= 2 % of its peak
+
+
+@dataclass
+class Comparison:
+    scenarios: list[str]
+    controllers: list[str]
+    runs: dict[tuple[str, str], Trajectory] = field(default_factory=dict)
+    metrics: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+    sweep: dict[str, dict[str, float]] | None = None
+    elapsed: float = 0.0
+
+
+def progress_printer(stream=sys.stderr) -> Callable[[int, int, str], None]:
+    """A one-line progress display: ``[ 3/12] disturbed / camacho``."""
+    def show(i: int, n: int, label: str) -> None:
+        end = "\n" if i == n else ""
+        stream.write(f"\r[{i:>{len(str(n))}}/{n}] {label:<48}{end}")
+        stream.flush()
+    return show
+
+
+def episode(scenario: str, controller: str, seed: int = 0, **env_options) -> Trajectory:
+    env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, **env_options)
+    return run_episode(env, controllers.make(controller), seed=seed)
+
+
+def run(scenarios: Sequence[str] = DEFAULT_SCENARIOS,
+        names: Sequence[str] = DEFAULT_CONTROLLERS, sweep: int = 0, seed: int = 0,
+        progress: Callable[[int, int, str], None] | None = None) -> Comparison:
+    """Every controller on every scenario; with ``sweep`` > 0 also that many seeded
+    ``random`` episodes per controller (mean and worst RMS)."""
+    for s in scenarios:
+        get_scenario(s)
+    for c in names:
+        if c not in controllers.REGISTRY:
+            raise ValueError(f"unknown controller {c!r}; available: {', '.join(controllers.REGISTRY)}")
+    t0 = time.perf_counter()
+    comp = Comparison(list(scenarios), list(names))
+    jobs = [(s, c) for s in scenarios for c in names]
+    total = len(jobs) + sweep * len(names)
+    for i, (s, c) in enumerate(jobs, 1):
+        if progress:
+            progress(i, total, f"{s} / {c}")
+        traj = episode(s, c, seed)
+        comp.runs[(s, c)] = traj
+        comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
+    if sweep:
+        comp.sweep = {}
+        done = len(jobs)
+        for c in names:
+            rms, rms_d = [], []
+            env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
+            policy = controllers.make(c)
+            for k in range(sweep):
+                done += 1
+                if progress:
+                    progress(done, total, f"random sweep / {c} ({k + 1}/{sweep})")
+                m = metrics.compute(run_episode(env, policy, seed=seed + k))
+                rms.append(m["rms"])
+                rms_d.append(m["rms_delayed"])
+            comp.sweep[c] = {"runs": sweep, "seeds": [seed, seed + sweep - 1],
+                             "rms_mean": float(np.mean(rms)), "rms_worst": float(np.max(rms)),
+                             "rms_delayed_mean": float(np.mean(rms_d)),
+                             "rms_delayed_worst": float(np.max(rms_d))}
+    comp.elapsed = time.perf_counter() - t0
+    return comp
+
+
+def reaching_time(traj: Trajectory) -> float | None:
+    """First time |sigma| comes within 2 % of its peak magnitude of zero (0 if it starts on
+    the surface); None if it never does."""
+    if "sigma" not in traj.telemetry:
+        return None
+    sigma = np.abs(traj.telemetry["sigma"])
+    hit = np.nonzero(sigma <= REACHED * float(np.max(sigma)))[0]
+    return float(traj.time[hit[0]]) if hit.size else None
+
+
+@dataclass(frozen=True)
+class Claim:
+    claim: str
+    scenario: str
+    paper: str
+    ours: str
+    verdict: str      # "reproduced", "not reproduced", "not measurable as stated", "not evaluated"
+    reason: str
+
+
+def _t(x: float | None) -> float:
+    return math.inf if x is None else x
+
+
+def _s(x: float | None, unit: str = "s") -> str:
+    return "never" if x is None else f"{x:.3g} {unit}"
+
+
+def claims(comp: Comparison) -> list[Claim]:
+    """The paper's §4 claims, each against our figures, with a one-line verdict."""
+    out: list[Claim] = []
+    m = comp.metrics
+
+    def have(scenario: str, *names: str) -> bool:
+        return scenario in m and all(n in m[scenario] for n in names)
+
+    def missing(text: str, scenario: str, names: Iterable[str]) -> None:
+        out.append(Claim(text, scenario, "", "", "not evaluated",
+                         f"needs {', '.join(names)} on {scenario}"))
+
+    s = "nominal_step"
+    if have(s, PROPOSED, LQR, CAMACHO):
+        p, l, c = m[s][PROPOSED], m[s][LQR], m[s][CAMACHO]
+        ts = {k: _t(v["settling_time"]) for k, v in (("p", p), ("l", l), ("c", c))}
+        faster = ts["p"] < (1 - SAME) * min(ts["l"], ts["c"])
+        same_as_lqr = abs(ts["p"] - ts["l"]) <= SAME * ts["l"]
+        out.append(Claim(
+            "responds faster than LQR and Camacho", s, "faster (Fig. 9)",
+            f"2 % settling: proposed {_s(p['settling_time'])}, LQR {_s(l['settling_time'])}, "
+            f"Camacho {_s(c['settling_time'])}",
+            "reproduced" if faster else "not reproduced",
+            "on its surface the proposed law is the LQR law, so nominally it is the LQR loop"
+            if same_as_lqr else ("" if faster else "it settles later than one of them")))
+        smoother = p["total_variation"] < (1 - SAME) * min(l["total_variation"],
+                                                           c["total_variation"])
+        out.append(Claim(
+            "smoother than the others", s, "smoother (Fig. 9)",
+            f"total variation of u: proposed {p['total_variation']:.3g}, LQR "
+            f"{l['total_variation']:.3g}, Camacho {c['total_variation']:.3g} N m",
+            "reproduced" if smoother else "not reproduced",
+            "" if smoother else "its input varies as much as LQR's or more than Camacho's"))
+        heavy = (c["overshoot"] or 0.0) > HEAVY_OVERSHOOT
+        good = _t(c["rise_time"]) <= (1 + AGREE) * _t(l["rise_time"])
+        out.append(Claim(
+            "Camacho: good time response but heavy overshoot", s, "heavy overshoot (Fig. 9)",
+            f"Camacho overshoot {c['overshoot']:.3g} %, rise time {_s(c['rise_time'])} "
+            f"(LQR {_s(l['rise_time'])})",
+            "reproduced" if heavy and good else "not reproduced",
+            ("" if heavy and good else
+             "overshoot above 10 % but a slow response: the rule-tuned gains scale with "
+             "1/K = B, tiny here" if heavy else "no heavy overshoot")))
+        rp = reaching_time(comp.runs[(s, PROPOSED)])
+        rc = reaching_time(comp.runs[(s, CAMACHO)])
+        out.append(Claim(
+            "the proposed surface is reached sooner than Camacho's", s, "sooner (Fig. 10)",
+            f"|sigma| within 2 % of its peak: proposed {_s(rp)}, Camacho {_s(rc)}",
+            "reproduced" if _t(rp) < _t(rc) else "not reproduced",
+            "by construction: sigma(0) = 0, there is no reaching phase" if rp == 0.0 else ""))
+    else:
+        missing("nominal claims (Fig. 9, 10)", s, (PROPOSED, LQR, CAMACHO))
+
+    s = "disturbed"
+    if have(s, PROPOSED, LQR, CAMACHO):
+        p, l, c = m[s][PROPOSED], m[s][LQR], m[s][CAMACHO]
+        fails = l["recovery_time"] is None
+        out.append(Claim(
+            "LQR cannot handle the uncertainty and fails to reject the disturbance", s,
+            "fails (Fig. 11)",
+            f"LQR recovery {_s(l['recovery_time'])}, residual offset "
+            f"{l['residual_offset']:.3g} %",
+            "reproduced" if fails else "not reproduced",
+            "no integral action: the load leaves an offset" if fails else "it recovers"))
+        slow = _t(c["recovery_time"]) > _t(p["recovery_time"])
+        overshoot = (c["overshoot"] or 0.0) > HEAVY_OVERSHOOT
+        out.append(Claim(
+            "Camacho converges after a long time with heavy overshoot", s,
+            "slow, overshoots (Fig. 11)",
+            f"Camacho recovery {_s(c['recovery_time'])}, overshoot {c['overshoot']:.3g} %, "
+            f"residual {c['residual_offset']:.3g} %",
+            "reproduced" if c["recovery_time"] is not None and slow and overshoot
+            else "not reproduced",
+            "" if c["recovery_time"] is not None else
+            "it does not converge within the run: its rule-tuned torque cannot hold the load"))
+        rejects = p["recovery_time"] is not None and abs(p["residual_offset"]) < 100 * metrics.SETTLE_BAND
+        out.append(Claim(
+            "the proposed controller rejects the disturbance", s, "rejects (Fig. 11)",
+            f"proposed recovery {_s(p['recovery_time'])}, peak error "
+            f"{p['disturbance_peak']:.3g} %, residual {p['residual_offset']:.3g} %",
+            "reproduced" if rejects else "not reproduced",
+            "" if rejects else "not back within 2 % by the end of the run"))
+    else:
+        missing("disturbed claims (Fig. 11)", s, (PROPOSED, LQR, CAMACHO))
+
+    for s in comp.scenarios:
+        for key, name, who in (("rms_proposed", PROPOSED, "proposed"),
+                               ("rms_camacho", CAMACHO, "Camacho")):
+            if not have(s, name):
+                continue
+            r = m[s][name]
+            paper = PAPER[key]
+            below = paper < r["rms_bound"]
+            close = r["rms_delayed"] <= AGREE * paper and r["rms_delayed"] >= paper / AGREE
+            verdict = ("not measurable as stated" if below else
+                       "reproduced" if abs(r["rms"] / paper - 1) < AGREE - 1 else "not reproduced")
+            reason = (f"{paper:g} % is below the {r['rms_bound']:.3g} % dead-time bound of any "
+                      f"causal controller against the undelayed step; against r(t - t_d) ours "
+                      f"{'agrees' if close else 'does not agree'}" if below else "")
+            out.append(Claim(f"RMS tracking error of the {who} controller", s, f"{paper:g} %",
+                             f"{r['rms']:.3g} % vs step, {r['rms_delayed']:.3g} % vs r(t - t_d)",
+                             verdict, reason))
+    return out
+
+
+# (label, registry name, options): the predictors with and without integral action
+OFFSET_STUDY = (
+    ("lqr_smith", "lqr_smith", {}),
+    ("lqr (exact)", "lqr", {}),
+    ("lqr (filtered_smith)", "lqr", {"predictor": "filtered_smith"}),
+    ("aosmc_smith, rho = 0.25", "aosmc_smith", {"rho_source": "fixed", "rho": 0.25}),
+    ("aosmc (filtered_smith), rho = 0.25", "aosmc", {"rho_source": "fixed", "rho": 0.25}),
+)
+
+
+def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]:
+    """Steady offset under the constant load of ``constant_load``: measured (mean of r - theta
+    over the last 0.5 s) against each controller's theory (``steady_offset``, DESIGN §5).
+
+    The paper's Smith predictor (eq. 19-20) leads the measurement by t_d w / B at rest under a
+    load w, which integral action on the predicted error cannot see; the filtered Smith
+    predictor's correction (1 + beta s)/(1 + T_f s)^2, beta = 2 T_f + t_d, removes it.
+    """
+    scenario = get_scenario("constant_load")
+    w = scenario.loads["pitch"].magnitude
+    env = gym.make("sidestick_env:Sidestick-v0", scenario="constant_load")
+    model = env.unwrapped.nominal_model()
+    out = {}
+    for label, name, options in study:
+        policy = controllers.make(name, **options)
+        traj = run_episode(env, policy, seed=seed)
+        tail = traj.time >= traj.time[-1] - 0.5
+        out[label] = {"controller": name, "options": options, "load": w,
+                      "predictor": policy.predictor_name,
+                      "offset_measured": float(np.mean((traj["reference"] - traj["angle"])[tail, 0])),
+                      "offset_theory": policy.steady_offset(model, w),
+                      "t_d_w_over_B": model.delay * w / model.B}
+    return out
+
+
+def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Path":
+    """metrics.json: metrics per scenario and controller, the figures that shaped them, the
+    dead-time bounds, the claims and (if run) the sweep and the Smith offset study."""
+    import dataclasses
+    import json
+    from pathlib import Path
+
+    from ..episode import _jsonable
+
+    first = next(iter(comp.runs.values()))
+    payload = {
+        "paper": {"rms_proposed_percent": PAPER["rms_proposed"],
+                  "rms_camacho_percent": PAPER["rms_camacho"]},
+        "dead_time_bound_percent": {s: next(iter(comp.metrics[s].values()))["rms_bound"]
+                                    for s in comp.scenarios},
+        "assumptions": first.meta["assumptions"],
+        "scenarios": {s: get_scenario(s).summary() for s in comp.scenarios},
+        "controllers": {c: {"description": controllers.REGISTRY[c][2],
+                            "params": comp.runs[(comp.scenarios[0], c)].meta["policy_params"]}
+                        for c in comp.controllers},
+        "metrics": comp.metrics,
+        "claims": [dataclasses.asdict(c) for c in found],
+        "sweep": comp.sweep,
+        "smith_offset": offsets,
+        "elapsed_s": comp.elapsed,
+        "verdict_rules": {"agree_factor": AGREE, "same_relative": SAME,
+                          "heavy_overshoot_percent": HEAVY_OVERSHOOT,
+                          "reached_fraction_of_peak": REACHED,
+                          "settle_band": metrics.SETTLE_BAND},
+    }
+    path = Path(out) / "metrics.json"
+    path.write_text(json.dumps(payload, indent=1, default=_jsonable) + "\n")
+    return path
