@@ -1,0 +1,127 @@
+"""The paper's claims, each asserting what this simulation gives (README, results)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sidestick_env.experiments import compare
+
+
+@pytest.fixture(scope="module")
+def comp():
+    return compare.run()
+
+
+@pytest.fixture(scope="module")
+def verdicts(comp):
+    return {(c.claim, c.scenario): c.verdict for c in compare.claims(comp)}
+
+
+def m(comp, scenario, controller):
+    return comp.metrics[scenario][controller]
+
+
+def test_nominal_proposed_is_the_lqr_loop_not_faster_nor_smoother(comp, verdicts):
+    p, lqr = m(comp, "nominal_step", "aosmc"), m(comp, "nominal_step", "lqr")
+    assert p["settling_time"] == pytest.approx(lqr["settling_time"], rel=0.05)
+    assert p["rise_time"] == pytest.approx(lqr["rise_time"], rel=0.05)
+    assert p["total_variation"] == pytest.approx(lqr["total_variation"], rel=0.05)
+    a = comp.runs[("nominal_step", "aosmc")]["angle"][:, 0]
+    b = comp.runs[("nominal_step", "lqr")]["angle"][:, 0]
+    assert np.max(np.abs(a - b)) < 0.01 * 0.261
+    assert verdicts[("responds faster than LQR and Camacho", "nominal_step")] == "not reproduced"
+    assert verdicts[("smoother than the others", "nominal_step")] == "not reproduced"
+
+
+def test_nominal_camacho_overshoots_heavily_but_responds_slowly(comp, verdicts):
+    c, lqr = m(comp, "nominal_step", "camacho"), m(comp, "nominal_step", "lqr")
+    assert c["overshoot"] > 10.0
+    assert c["rise_time"] > 2 * lqr["rise_time"]
+    assert c["max_torque"] < 0.1  # rule-tuned gains scale with 1/K = B = 0.05 N m s/rad
+    assert verdicts[("Camacho: good time response but heavy overshoot", "nominal_step")] \
+        == "not reproduced"
+
+
+def test_proposed_surface_starts_on_itself_camachos_does_not(comp, verdicts):
+    assert compare.reaching_time(comp.runs[("nominal_step", "aosmc")]) == 0.0
+    camacho = compare.reaching_time(comp.runs[("nominal_step", "camacho")])
+    assert camacho is None or camacho > 0.5
+    assert verdicts[("the proposed surface is reached sooner than Camacho's", "nominal_step")] \
+        == "reproduced"
+
+
+def test_disturbed_lqr_fails_to_reject_the_load(comp, verdicts):
+    lqr = m(comp, "disturbed", "lqr")
+    assert lqr["recovery_time"] is None and lqr["residual_offset"] > 10.0
+    assert verdicts[("LQR cannot handle the uncertainty and fails to reject the disturbance",
+                     "disturbed")] == "reproduced"
+
+
+def test_disturbed_camacho_cannot_hold_the_load_and_ends_on_the_stop(comp, verdicts):
+    traj = comp.runs[("disturbed", "camacho")]
+    assert m(comp, "disturbed", "camacho")["max_torque"] < 0.5  # less than the 0.5 N m load
+    assert np.rad2deg(traj["angle"][-1, 0]) == pytest.approx(-18.0, abs=0.5)
+    assert verdicts[("Camacho converges after a long time with heavy overshoot", "disturbed")] \
+        == "not reproduced"
+
+
+def test_disturbed_proposed_recovers_better_than_lqr_but_not_within_the_run(comp, verdicts):
+    p, lqr = m(comp, "disturbed", "aosmc"), m(comp, "disturbed", "lqr")
+    assert abs(p["residual_offset"]) < 0.5 * abs(lqr["residual_offset"])
+    traj = comp.runs[("disturbed", "aosmc")]
+    err = traj["reference"][:, 0] - traj["angle"][:, 0]
+    assert err[-1] < err[-300]  # still closing in
+    assert p["recovery_time"] is None  # not back within 2 % by 1 s
+    assert verdicts[("the proposed controller rejects the disturbance", "disturbed")] \
+        == "not reproduced"
+
+
+def test_no_controller_beats_the_dead_time_bound_so_the_paper_rms_is_not_measurable(comp, verdicts):
+    for scenario, runs in comp.metrics.items():
+        for name, r in runs.items():
+            assert r["rms"] >= r["rms_bound"] - 1e-9, (scenario, name)
+            assert r["rms_bound"] == pytest.approx(100 * np.sqrt(0.05 / 1.0), rel=0.01)
+    for scenario in comp.scenarios:
+        for who in ("proposed", "Camacho"):
+            assert verdicts[(f"RMS tracking error of the {who} controller", scenario)] \
+                == "not measurable as stated"
+
+
+def test_smith_predictor_offset_under_constant_load_against_filtered_smith():
+    out = compare.smith_offset()
+    smith = out["aosmc_smith, rho = 0.25"]
+    filtered = out["aosmc (filtered_smith), rho = 0.25"]
+    assert smith["offset_measured"] == pytest.approx(smith["offset_theory"], rel=0.02)
+    assert smith["offset_measured"] > smith["t_d_w_over_B"]  # t_d w / B and more
+    assert abs(filtered["offset_measured"]) < 0.01 * smith["offset_measured"]
+    for row in out.values():  # every theory matches its measurement
+        assert row["offset_measured"] == pytest.approx(row["offset_theory"],
+                                                       abs=0.002 * abs(smith["offset_theory"]))
+
+
+def test_compare_command_writes_metrics_and_figures(tmp_path, capsys):
+    from sidestick_env.cli import main
+
+    assert main(["compare", "--out", str(tmp_path), "--no-offset",
+                 "--controllers", "lqr", "camacho", "aosmc"]) == 0
+    text = capsys.readouterr().out
+    assert "1.2 %" in text and "21 %" in text and "not measurable as stated" in text
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(data["metrics"]) == {"nominal_step", "disturbed"}
+    for key in ("rms", "rms_delayed", "iae", "itae", "overshoot", "settling_time", "rise_time",
+                "disturbance_peak", "recovery_time", "residual_offset", "effort",
+                "total_variation", "max_torque"):
+        assert key in data["metrics"]["disturbed"]["aosmc"], key
+    assert data["dead_time_bound_percent"]["nominal_step"] == pytest.approx(22.36, abs=0.01)
+    assert any(r["name"] == "timing.delay" for r in data["assumptions"])
+    for name in ("fig9_position_nominal.png", "fig10_sliding_surface.png",
+                 "fig11_position_disturbed.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_sweep_reports_mean_and_worst():
+    comp = compare.run(["nominal_step"], ["lqr"], sweep=3)
+    s = comp.sweep["lqr"]
+    assert s["runs"] == 3 and s["rms_mean"] <= s["rms_worst"]
+    assert s["rms_delayed_mean"] <= s["rms_delayed_worst"]
