@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from sidestick_env.model import PlantModel
+from sidestick_env.model import PlantModel, zoh
 
 
 class _Ring:
@@ -126,16 +126,10 @@ class FilteredSmithPredictor(SmithPredictor):
         # period, which beta makes up too, so the lead is exactly d samples in discrete time
         beta = 2 * tf + model.delay + model.dt / 2
         # F(s) = (1 + beta s)/(1 + tf s)^2 as a state space, exact ZOH discretisation
-        a = np.array([[0.0, 1.0], [-1.0 / tf ** 2, -2.0 / tf]])
-        b = np.array([[0.0], [1.0 / tf ** 2]])
-        import scipy.linalg
-
-        aug = np.zeros((3, 3))
-        aug[:2, :2] = a
-        aug[:2, 2:] = b
-        e = scipy.linalg.expm(aug * model.dt)
-        self.fa = e[:2, :2].ravel().tolist()
-        self.fb = e[:2, 2].tolist()
+        fa, fb = zoh(np.array([[0.0, 1.0], [-1.0 / tf ** 2, -2.0 / tf]]),
+                     np.array([[0.0], [1.0 / tf ** 2]]), model.dt)
+        self.fa = fa.ravel().tolist()
+        self.fb = fb.ravel().tolist()
         self.beta = beta
         self.f = [0.0, 0.0]  # filter state (output, its derivative) of 1/(1 + tf s)^2
 

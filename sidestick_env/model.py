@@ -18,6 +18,16 @@ import scipy.linalg
 from .params import check_range, whole_ratio
 
 
+def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation of x' = a x + b u: (e^{a dt}, int_0^dt e^{a t} dt b)."""
+    n, m = a.shape[0], b.shape[1]
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n] = a
+    aug[:n, n:] = b
+    e = scipy.linalg.expm(aug * dt)
+    return e[:n, :n], e[:n, n:]
+
+
 class DiscreteModel(NamedTuple):
     """ZOH discretisation: x(k+1) = G x(k) + H u(k - d), y = C x."""
 
@@ -72,8 +82,5 @@ class PlantModel:
     def discrete(self) -> DiscreteModel:
         """ZOH discretisation (G, H) at T_s and the delay in samples, eq. 17-18."""
         a, b, c = self.matrices()
-        aug = np.zeros((3, 3))
-        aug[:2, :2] = a
-        aug[:2, 2:] = b
-        e = scipy.linalg.expm(aug * self.dt)
-        return DiscreteModel(G=e[:2, :2], H=e[:2, 2:], C=c, d=self.d, dt=self.dt)
+        g, h = zoh(a, b, self.dt)
+        return DiscreteModel(G=g, H=h, C=c, d=self.d, dt=self.dt)
