@@ -57,7 +57,7 @@ from . import paths
 from .magnetics.torque_map import TorqueMap
 from .model import PlantModel
 from .params import Drive, Timing, describe
-from .plant import AXES, Plant, inertia_and_damping, nominal_parameters
+from .plant import AXES, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
 from .scenarios import Scenario, get_scenario
 
 
@@ -96,7 +96,7 @@ class SidestickEnv(gym.Env):
         self.axes = self.scenario.axes
         self._ax = [AXES.index(a) for a in self.axes]
         self._n_steps = round(self.scenario.duration / self.timing.control_period)
-        self.torque_limit = 2 * torque_map.kt_nominal * torque_map.rated_current
+        self.torque_limit = axis_torque_limit(torque_map)
         n = len(self.axes)
         self.action_space = gym.spaces.Box(-self.torque_limit, self.torque_limit, (n,), np.float64)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (4 * n,), np.float64)

@@ -23,7 +23,12 @@ from .magnetics.torque_map import TorqueMap
 from .params import Drive, Timing, check_range
 
 AXES = ("pitch", "roll")
-ACTUATORS = ("pitch_a", "pitch_b", "roll_a", "roll_b")
+ACTUATORS = ("pitch_a", "pitch_b", "roll_a", "roll_b")  # two in parallel per axis
+
+
+def axis_torque_limit(torque_map: TorqueMap) -> float:
+    """Torque limit of one axis, N m: its two actuators at rated current."""
+    return 2 * torque_map.kt_nominal * torque_map.rated_current
 _MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
 
 
@@ -134,7 +139,7 @@ class Plant:
         self._visual = None
         self.actuators = [PMSM(torque_map, drive, timing.control_period, ideal_current_loop)
                           for _ in ACTUATORS]
-        self.torque_limit = 2 * self.actuators[0].torque_limit  # per axis, two in parallel
+        self.torque_limit = axis_torque_limit(torque_map)
         m = self.model
         self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
         self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]
