@@ -82,6 +82,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .magnetics.cli import add_commands
+
     ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -98,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--json", default=None, help="write trajectory and metrics here")
     rp.set_defaults(func=cmd_run)
+    add_commands(sub)
     return ap
 
 

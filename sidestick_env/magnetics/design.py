@@ -36,6 +36,18 @@ class Materials:
     epoxy_specific_heat: float = 1100.0   # J/(kg K) (assumed)
     winding_max_temperature: float = 140.0  # degC, epoxy class (paper)
 
+    def violations(self) -> list[str]:
+        """Every figure that is not a finite number of the right sign, by name."""
+        out = []
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            signed = f.name.endswith("tempco") or f.name.endswith("temperature")
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    and (signed or v > 0)):
+                out.append(f"materials.{f.name} = {v!r} must be a finite "
+                           f"{'number' if signed else 'positive number'}")
+        return out
+
 
 @dataclass(frozen=True)
 class ActuatorDesign:
@@ -203,6 +215,37 @@ class ActuatorDesign:
                 + arc_j(ia - y, ia, m.yoke_density) + arc_j(ob, ob + y, m.yoke_density))
 
     # --- constraints ---------------------------------------------------------------------
+    def geometry_limits(self) -> dict[str, tuple[float, float]]:
+        """The continuous geometric constraints as ``name -> (value, limit)``, each meaning
+        ``value <= limit`` in m (what an optimiser keeps feasible; :meth:`violations` checks
+        the same quantities and the discrete ones)."""
+        ia, _ = self.inner_magnet_radii
+        return {
+            "box: r_f <= H_box (eq. 3)": (self.outer_radius, self.box_height),
+            "box: stator chord 2 r_f sin(alpha_s/2) <= L_box (eq. 3)": (self.chord,
+                                                                         self.box_length),
+            "box: active length + end windings <= P_box": (self.depth, self.box_depth),
+            "winding: fill factor <= max_fill_factor": (self.fill_factor, self.max_fill_factor),
+            "20 % of winding_radius < inner yoke bore radius": (0.2 * self.winding_radius,
+                                                                ia - self.yoke_thickness),
+        }
+
+    def replace_unchecked(self, **changes: Any) -> "ActuatorDesign":
+        """A copy with ``changes`` that skips validation, for optimisers probing infeasible
+        points; call :meth:`violations` (or build a checked copy) on what you keep."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = set(changes) - names
+        if unknown:
+            raise TypeError(f"design: unknown field(s) {sorted(unknown)}")
+        new = object.__new__(type(self))
+        for name in names:
+            object.__setattr__(new, name, changes.get(name, getattr(self, name)))
+        return new
+
+    def checked(self) -> "ActuatorDesign":
+        """The same design, validated (raises ValueError naming every broken constraint)."""
+        return dataclasses.replace(self)
+
     def violations(self) -> list[str]:
         """Every broken constraint, each naming itself and the allowed range."""
         out = []
@@ -223,7 +266,9 @@ class ActuatorDesign:
                  f"{name} = {v!r} m must be >= 0 (a negative gap or yoke is not a geometry)")
         for name in ("poles", "segments_per_pole", "turns_per_phase"):
             v = getattr(self, name)
-            need(isinstance(v, int) and v >= 1, f"{name} = {v!r} must be a whole number >= 1")
+            need(isinstance(v, int) and not isinstance(v, bool) and v >= 1,
+                 f"{name} = {v!r} must be a whole number >= 1")
+        out += self.materials.violations()
         if out:
             return out  # the derived checks below need sane numbers
         need(abs(math.pi / self.pole_pitch - self.pole_pairs) < 1e-6 and self.pole_pairs >= 2,
@@ -239,7 +284,8 @@ class ActuatorDesign:
              "alpha_r <= alpha_s (paper eq. 2)")
         need(self.travel <= 30 * DEG, f"travel = {self.travel / DEG:.4g} deg must be <= 30 deg")
         need(self.outer_radius <= self.box_height,
-             f"box: r_f = {self.outer_radius * 1e3:.1f} mm must be <= H_box = "
+             f"box: r_f = winding_radius + winding_thickness/2 + gap + magnet_thickness + "
+             f"yoke_thickness = {self.outer_radius * 1e3:.1f} mm must be <= H_box = "
              f"{self.box_height * 1e3:.1f} mm (paper eq. 3)")
         need(self.stator_arc < math.pi,
              f"stator_arc = {self.stator_arc / DEG:.1f} deg must be < 180 deg")

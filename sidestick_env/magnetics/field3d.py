@@ -251,12 +251,14 @@ def method_name(quad: Quadrature) -> str:
             f"({quad.describe()})")
 
 
-def torque_map(design: ActuatorDesign, n_theta: int = 321, quad: Quadrature = Quadrature()
-               ) -> TorqueMap:
-    """The 3D torque map T(theta, i_q) over +-20 deg (and the i_d axis)."""
+def torque_map(design: ActuatorDesign, n_theta: int = 161, n_current: int = 5,
+               quad: Quadrature = Quadrature()) -> TorqueMap:
+    """The 3D torque map T(theta, i_q) over +-20 deg (and the i_d axis). The default 0.25 deg
+    step resolves the ripple (its finest wiggles span ~1.5 deg); the map is linear in i_q (an
+    ironless winding), so a few currents suffice."""
     theta = np.linspace(-MAP_RANGE, MAP_RANGE, n_theta)
     return TorqueMap.from_phase_torques(design, theta, phase_torques(design, theta, quad),
-                                        method=method_name(quad))
+                                        method=method_name(quad), n_current=n_current)
 
 
 # --- filament checks (independent of the grid above) -----------------------------------------

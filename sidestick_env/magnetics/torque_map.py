@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,12 +25,18 @@ MAP_RANGE = 20 * DEG  # 2 deg beyond the +-18 deg mechanical stops
 
 
 def code_version() -> str:
-    """Package version, with the git commit when run from a checkout."""
+    """Package version, with the git commit when run from a checkout (``+dirty`` when tracked
+    files differ from it)."""
     from sidestick_env import __version__
 
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], capture_output=True, text=True, timeout=5,
+                              cwd=Path(__file__).parent).stdout.strip()
+
     try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=5, cwd=Path(__file__).parent).stdout.strip()
+        rev = git("rev-parse", "--short", "HEAD")
+        if rev and git("status", "--porcelain", "--untracked-files=no"):
+            rev += "+dirty"
     except (OSError, subprocess.SubprocessError):
         rev = ""
     return f"sidestick_env {__version__}" + (f" (git {rev})" if rev else "")
@@ -209,7 +216,11 @@ class TorqueMap:
             "torque": self.torque.tolist(),
             "kd": None if self.kd is None else self.kd.tolist(),
         }
-        path.write_text(json.dumps(payload, indent=1) + "\n")
+        text = json.dumps(payload, indent=1)
+        # one line per list of numbers (a matrix: one line per row): the file stays small
+        text = re.sub(r"\[\s+([-+0-9.eE,\s]+?)\s+\]",
+                      lambda m: "[" + re.sub(r"\s+", "", m.group(1)) + "]", text)
+        path.write_text(text + "\n")
         return path
 
     @classmethod

@@ -1,0 +1,106 @@
+"""PNG figures of the magnetics (matplotlib, headless): the airgap field, Kt over the travel, the
+per-phase torque functions and the torque/efficiency trade-off. Angles are plotted in degrees;
+everything else in SI units."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .design import DEG, ActuatorDesign
+from .torque_map import TorqueMap
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: str | Path) -> Path:
+    path = Path(path)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    _pyplot().close(fig)
+    return path
+
+
+def airgap_field(design: ActuatorDesign, path: str | Path, n: int = 721) -> Path:
+    """B_r along the airgap at the winding's mean radius, mid-length (z = 0), in the rotor frame:
+    inner arc, outer arc and both, closed form (dashed) against 3D magpylib (solid)."""
+    from . import closed_form, field3d
+
+    plt = _pyplot()
+    edge = design.stator_arc / 2
+    psi = np.linspace(-edge, edge, n)
+    r = design.winding_radius
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for arcs, colour in (("inner", "tab:blue"), ("outer", "tab:orange"), ("both", "k")):
+        ax.plot(psi / DEG, field3d.airgap_field(design, psi, arcs=arcs), color=colour,
+                label=f"{arcs}: 3D magpylib")
+        ax.plot(psi / DEG, closed_form.field(design, np.full_like(psi, r), psi, arcs),
+                color=colour, ls="--", lw=1, label=f"{arcs}: closed form")
+    for x in (-design.rotor_arc / 2, design.rotor_arc / 2):
+        ax.axvline(x / DEG, color="grey", lw=0.8, ls=":")
+    ax.set_xlabel("rotor-frame angle psi (deg); dotted: ends of the rotor arc")
+    ax.set_ylabel("radial flux density B_r (T)")
+    ax.set_title(f"B_r along the airgap, r = {r * 1e3:.1f} mm, z = 0")
+    ax.legend(ncol=3, fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def kt_over_travel(maps: dict[str, TorqueMap], path: str | Path) -> Path:
+    """Kt(theta) = T(theta, i_rated) / i_rated over the travel, one line per map."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for label, tm in maps.items():
+        th = np.linspace(-tm.travel, tm.travel, 601)
+        ax.plot(th / DEG, tm.kt(th), label=f"{label}: mean {tm.kt_nominal:.4f} N m/A, "
+                                             f"ripple +-{100 * tm.ripple:.2f} %")
+    ax.set_xlabel("rotor angle theta (deg)")
+    ax.set_ylabel("torque constant Kt at rated current (N m/A)")
+    ax.set_title("Kt over the travel (field orientation, i_d = 0)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def phase_torques(theta: np.ndarray, curves: dict[str, np.ndarray], path: str | Path) -> Path:
+    """Per-phase torque functions (N m/A) against the rotor angle; ``curves`` maps a model name
+    to an array (len(theta), 3); the first is drawn solid, the others dashed."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    colours = ("tab:red", "tab:green", "tab:blue")
+    for n, (label, k) in enumerate(curves.items()):
+        for j, c in enumerate(colours):
+            ax.plot(theta / DEG, k[:, j], color=c, ls="-" if n == 0 else "--",
+                    lw=1.5 if n == 0 else 1, label=f"phase {'ABC'[j]}, {label}")
+    ax.set_xlabel("rotor angle theta (deg)")
+    ax.set_ylabel("torque per ampere in the phase (N m/A)")
+    ax.set_title("Per-phase torque functions")
+    ax.legend(ncol=2, fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def tradeoff(weights: Sequence[float], torque: Sequence[float], efficiency: Sequence[float],
+             path: str | Path, speed: float) -> Path:
+    """Optimum torque (N m) against efficiency over a sweep of gamma_1 (gamma_2 = 1 - gamma_1);
+    ``speed`` (rad/s) is that of the efficiency figure."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.plot(efficiency, torque, "o-")
+    for g, e, t in zip(weights, efficiency, torque):
+        ax.annotate(f"gamma_1 = {g:.2f}", (e, t), textcoords="offset points", xytext=(5, 5),
+                    fontsize=8)
+    ax.set_xlabel(f"efficiency eq. 10 at {speed / DEG:g} deg/s and rated current")
+    ax.set_ylabel("torque at rated current (N m)")
+    ax.set_title("Torque / efficiency trade-off (closed-form optima)")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -1,0 +1,225 @@
+"""Magnetics: closed form against magpylib, getFT against a Lorentz quadrature, the 3D torque map
+of the reference design, the optimiser, design-file validation, the ``design`` commands."""
+
+import json
+import math
+
+import magpylib as magpy
+import numpy as np
+import pytest
+
+from sidestick_env import paths
+from sidestick_env.cli import main
+from sidestick_env.magnetics import ActuatorDesign, TorqueMap
+from sidestick_env.magnetics import closed_form, field3d, optimize, performance
+from sidestick_env.magnetics.design import DEG
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return ActuatorDesign.load(paths.REFERENCE_DESIGN)
+
+
+@pytest.fixture(scope="module")
+def map3d(reference):
+    return field3d.torque_map(reference)
+
+
+def test_full_ring_fundamental_matches_closed_form(reference):
+    """A full segmented ring, long enough to be 2D: the order-p harmonic of B_r at three radii
+    across the winding, each arc and both, within 1 % of the closed form, in phase (sin)."""
+    d = reference
+    n = 512
+    phi = np.arange(n) / n * 2 * np.pi
+    radii = np.array([*d.winding_radii, d.winding_radius])
+    pts = np.stack([np.outer(radii, np.cos(phi)), np.outer(radii, np.sin(phi)),
+                    np.zeros((3, n))], axis=-1).reshape(-1, 3)
+    br = {}
+    for arc in ("inner", "outer"):
+        ring = field3d.halbach_magnets(d, arc, full_ring=True, length=4.0)
+        br[arc] = field3d.radial_component(magpy.getB(ring, pts), pts).reshape(3, n)
+    br["both"] = br["inner"] + br["outer"]
+    for arcs, b in br.items():
+        c = np.fft.rfft(b, axis=1)[:, d.pole_pairs] * 2 / n  # B_r = a sin(p phi): c = -i a
+        expected = closed_form.radial_field(d, radii, arcs)
+        np.testing.assert_allclose(-c.imag, expected, rtol=0.01, err_msg=arcs)
+        assert np.all(np.abs(c.real) < 1e-3 * expected), arcs
+
+
+def test_getft_torque_on_a_coil_matches_a_lorentz_integral(reference):
+    """magpylib's getFT on one winding coil (straight sides and half-circle end windings) in the
+    field of the turned rotor, against Gauss quadrature of r x (I dl x B) with magpylib's B."""
+    d = reference
+    mags = field3d.halbach_magnets(d, theta=0.03)
+    vertices = field3d.coil_vertices(d, band=12)
+    coil = magpy.current.Polyline(vertices=vertices, current=2.5)
+    _, t_ft = magpy.getFT(mags, coil, pivot=(0.0, 0.0, 0.0), meshing=4000)
+    t_lorentz = field3d.polyline_torque(mags, vertices, 2.5, n_gauss=8)
+    assert abs(t_lorentz[2]) > 1e-3  # the coil really sits in the field
+    assert t_ft[2] == pytest.approx(t_lorentz[2], rel=1e-3)
+
+
+def test_3d_phase_torque_matches_a_filament_model(reference):
+    """The grid-and-shift 3D torque of one phase against filaments of its coils in the turned
+    magnets (neither its grid, nor its shifts, nor its smeared end windings)."""
+    theta = 0.05
+    grid = field3d.phase_torques(reference, np.array([theta]))[0, 1]
+    filaments = field3d.filament_phase_torque(reference, 1, theta, n_r=2, n_phi=3, n_arc=24,
+                                              n_side=8)
+    assert filaments == pytest.approx(grid, rel=5e-3)
+
+
+def test_reference_3d_map_rated_torque_ripple_symmetry(map3d, reference):
+    tm = map3d
+    assert tm.method.startswith("3D magpylib")
+    assert abs(tm.rated_torque / 3.2 - 1) < 0.10
+    print(f"\n3D reference: Kt {tm.kt_nominal:.4f} N m/A, rated torque {tm.rated_torque:.4f} N m "
+          f"({100 * (tm.rated_torque / 3.2 - 1):+.2f} % from 3.2), ripple +-{100 * tm.ripple:.3f} %")
+    assert 1e-3 < tm.ripple < 0.05  # the arc ends show (the closed form has none)
+    inside = tm.theta[np.abs(tm.theta) <= reference.travel + 1e-12]
+    kt = tm.kt(inside)
+    np.testing.assert_allclose(kt, kt[::-1], rtol=1e-9)  # symmetric about the centre
+    np.testing.assert_allclose(tm.kd, -tm.kd[::-1], atol=1e-9 * tm.kt_nominal)
+    cf = TorqueMap.closed_form(reference)
+    assert tm.kt_nominal == pytest.approx(cf.kt_nominal, rel=0.05)  # end effects are small
+
+
+def test_ironless_torque_is_linear_in_i_q(map3d):
+    tm = map3d
+    assert tm.lookup == tm._linear  # the map itself is exactly linear
+    rng = np.random.default_rng(0)
+    for th, i in zip(rng.uniform(-0.3, 0.3, 20), rng.uniform(-4, 4, 20)):
+        assert tm(th, i) == pytest.approx(i * tm(th, 1.0), rel=1e-12, abs=1e-15)
+    # and the physics under it: twice the current, twice the torque on a coil (no iron)
+    d = tm.actuator_design()
+    mags = field3d.halbach_magnets(d)
+    v = field3d.coil_vertices(d, band=3, n_arc=12, n_side=4)
+    t1 = field3d.polyline_torque(mags, v, 1.0, n_gauss=2)[2]
+    assert field3d.polyline_torque(mags, v, 2.0, n_gauss=2)[2] == pytest.approx(2 * t1, rel=1e-12)
+
+
+def test_default_map_is_the_3d_map_of_the_reference_design(map3d, reference):
+    """The shipped assets/torque_map.json: the 3D model of the reference design, recording the
+    design and the code version (regenerate with ``sidestick design map --out assets``)."""
+    shipped = TorqueMap.load(paths.TORQUE_MAP)
+    assert shipped.method == map3d.method
+    assert shipped.design == reference.to_dict()
+    assert shipped.version.startswith("sidestick_env")
+    np.testing.assert_allclose(shipped.torque, map3d.torque, rtol=1e-6, atol=1e-9)
+
+
+def test_performance_of_the_reference(map3d, reference):
+    perf = performance.of_map(reference, map3d)
+    op = performance.OperatingPoint()
+    assert perf.ok, perf.failures
+    assert perf.efficiency == pytest.approx(
+        perf.torque * op.speed / (perf.torque * op.speed + 1.5 * perf.resistance
+                                  * perf.rated_current ** 2))
+    rise = perf.winding_end_temperature - op.start_temperature
+    assert 20 < rise < 80  # DESIGN §3: about 40 K in 5 minutes at 3.2 N m
+
+
+def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_path):
+    from sidestick_env.env import SidestickEnv
+
+    settings = optimize.Settings(starts=1, pole_pairs=(24,), max_rotor_arc=45 * DEG,
+                                 maxiter=60, confirm=1)
+    result = optimize.optimize(settings)
+    d = result.design
+    assert d.violations() == []
+    assert result.model3d is not None and result.model3d.ok, result.model3d.failures
+    assert result.closed_form.ok
+    assert abs(d.stator_arc - d.rotor_arc - 2 * d.travel) < 1e-12  # eq. 2
+    assert d.chord == pytest.approx(d.box_length, rel=2 * optimize.MARGIN)  # eq. 3: L_box filled
+    assert result.model3d.torque >= 3.2
+    design_file = d.save(tmp_path / "opt.json")
+    assert ActuatorDesign.load(design_file) == d
+    map_file = result.torque_map.save(tmp_path / "opt_map.json")
+
+    env = SidestickEnv("nominal_step", torque_map=map_file)
+    tm = env.torque_map
+    assert tm.design == d.to_dict() and tm.method.startswith("3D magpylib")
+    env.reset(seed=0)
+    demand = 0.15  # N m on the axis, held: the stick runs through the travel
+    theta, torque, current = 0.0, [], []
+    angles = []
+    for _ in range(400):
+        _, _, _, _, info = env.step(np.array([demand]))
+        angles.append(theta)  # the actuators saw the angle at the start of the period
+        torque.append(info["actuator_torque"][0])
+        current.append(info["i_q"][0])
+        theta = info["angle"][0]
+    angles, torque, current = map(np.array, (angles, torque, current))
+    on = current > 0.99 * (demand / 2) / tm.kt_nominal  # after the delay and the current rise
+    on &= np.abs(angles) <= d.travel  # within the travel, where the ripple is defined
+    assert on.sum() > 100 and np.ptp(angles[on]) > 10 * DEG
+    np.testing.assert_allclose(torque[on], [tm(t, i) for t, i in zip(angles[on], current[on])],
+                               rtol=1e-12)
+    kt_seen = torque[on] / current[on]
+    print(f"\ndelivered Kt over {np.degrees(angles[on].min()):.1f}..."
+          f"{np.degrees(angles[on].max()):.1f} deg: peak-to-peak "
+          f"{100 * np.ptp(kt_seen) / np.mean(kt_seen):.2f} % (map ripple +-{100 * tm.ripple:.2f} %)")
+    assert np.ptp(kt_seen) / np.mean(kt_seen) > 0.5 * tm.ripple > 1e-3  # the ripple shows
+    np.testing.assert_allclose(kt_seen, tm.kt(angles[on], 1.0), rtol=1e-9)
+
+
+def _set(**fields):
+    return lambda data: data.update(fields)
+
+
+def _set_material(**fields):
+    return lambda data: data["materials"].update(fields)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_set(magnet_thickness=0.1), "magnet_thickness .* leaves no room"),  # inward
+    (_set(magnet_thickness=0.03), "magnet_thickness .* must be <= H_box"),  # outward
+    (_set(poles=14), "arc too wide for the box"),
+    (_set(gap=-0.001), "gap = -0.001 m must be >= 0"),
+    (_set(winding_radius=0.148), r"r_f = .* must be <= H_box"),
+    (_set(active_length=0.05), "P_box"),
+    (_set(turns_per_phase=400), "fill factor"),
+    (_set(poles="six"), "poles = 'six' must be a whole number"),
+    (_set_material(remanence=0.0), r"materials\.remanence = 0\.0 must be"),
+    (_set(materials={"flux": 1.0}), "materials must be an object"),
+    (_set(rotor=1), r"unknown field\(s\) \['rotor'\]"),
+])
+def test_bad_design_files_name_the_constraint(tmp_path, edit, message):
+    data = json.loads(paths.REFERENCE_DESIGN.read_text())
+    edit(data)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match=message):
+        ActuatorDesign.load(path)
+
+
+def test_design_map_command_writes_the_map_and_refuses_bad_files(tmp_path, capsys):
+    assert main(["design", "map", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    for needle in ("3D magpylib", "rated torque", "ripple", "efficiency eq. 10 at 100 deg/s",
+                   "operating_point.speed", "wrote"):
+        assert needle in text, needle
+    tm = TorqueMap.load(tmp_path / "torque_map.json")
+    assert tm.method.startswith("3D magpylib")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["design", "map", "--design", str(bad), "--out", str(tmp_path)]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
+
+
+def test_design_optimize_command(tmp_path, capsys):
+    assert main(["design", "optimize", "--starts", "1", "--no-3d", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    for needle in ("paper Table 2", "3.17", "0.95", "3.65 as printed", "3.34", "wrote"):
+        assert needle in captured.out, needle
+    assert "done" in captured.err  # the progress display
+    d = ActuatorDesign.load(tmp_path / "optimized_design.json")
+    assert d.violations() == []
+    TorqueMap.load(tmp_path / "optimized_torque_map.json")
+    assert main(["design", "optimize", "--weights", "0.7", "0.7"]) == 2
+    assert "sum to 1 (paper eq. 8)" in capsys.readouterr().err
+
+
+def test_closed_form_torque_is_one_call(reference):
+    t = closed_form.torque(reference, 0.1, reference.rated_current)
+    assert t.shape == (1,) and math.isfinite(t[0])
