@@ -163,6 +163,18 @@ def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_
     np.testing.assert_allclose(kt_seen, tm.kt(angles[on], 1.0), rtol=1e-9)
 
 
+def test_optimizer_corrects_the_closed_form_where_3d_breaks_a_constraint():
+    """Efficiency alone with a torque requirement the closed-form optimum just meets: the 3D
+    torque falls short, so the local search reruns on the 3D/closed-form Kt ratio."""
+    settings = optimize.Settings(weights=(0.0, 1.0), starts=1, pole_pairs=(36,),
+                                 max_rotor_arc=50 * DEG, confirm=1,
+                                 op=performance.OperatingPoint(torque_spec=4.0))
+    result = optimize.optimize(settings)
+    assert result.kt_correction < 0.999  # the correction was needed and applied
+    assert result.model3d.ok and result.model3d.torque >= 4.0
+    assert result.design.violations() == []
+
+
 def _set(**fields):
     return lambda data: data.update(fields)
 

@@ -106,7 +106,8 @@ def test_pmsm_tracks_demand_and_limits_current():
     act, tm = make_pmsm()
     for _ in range(5):
         t = act.step(1.0, 0.0, 0.0)
-    assert t == pytest.approx(1.0, rel=1e-3)  # Kt_nom at the centre equals the map there
+    # i_q = demand / Kt_nom (Kt_nom: the mean over the travel), torque from the map there
+    assert t == pytest.approx(tm(0.0, 1.0 / tm.kt_nominal), rel=1e-3)
     assert act.current_limited == 0
     act.step(10.0, 0.0, 0.0)
     act.step(10.0, 0.0, 0.0)

@@ -4,6 +4,7 @@ the ``sidestick`` parser."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -115,8 +116,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         written += _figures(result.design, result.torque_map, out, "optimized_")
     if args.sweep:
         weights = list(np.linspace(0.0, 1.0, args.sweep))
-        sweep_settings = optimize.Settings(**{**settings.__dict__,
-                                              "starts": max(2, settings.starts // 2)})
+        sweep_settings = dataclasses.replace(settings, starts=max(2, settings.starts // 2))
         results = optimize.sweep(weights, sweep_settings, base, progress)
         from ..experiments.report import table
 

@@ -15,6 +15,8 @@ operations. Currents follow field orientation:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .design import ActuatorDesign
@@ -100,32 +102,40 @@ def phase_axes(design: ActuatorDesign) -> np.ndarray:
     return design.pole_pairs * centres[[0, 2, 4]]  # bands 0, 2, 4 are +A, +B, +C
 
 
-def phase_torques(design: ActuatorDesign, theta: np.ndarray,
-                  magnet_temperature: float = 20.0) -> np.ndarray:
-    """Torque on the rotor per ampere in each phase, N m/A, shape (len(theta), 3)."""
-    theta = np.atleast_1d(np.asarray(theta, dtype=float))
-    p = design.pole_pairs
+@functools.lru_cache(maxsize=256)
+def _winding(design: ActuatorDesign, magnet_temperature: float) -> tuple:
+    """What one design's torque needs, computed once per design and temperature: band edges
+    (rad), the band-to-phase matrix with the band signs and the field scale folded in, the
+    phase axes (rad)."""
     centres, phase, sign = bands(design)
     w = design.band_width
     r1, r2 = design.winding_radii
     band_area = w * (r2 ** 2 - r1 ** 2) / 2
+    scale = -(design.active_length * _radial_integral(design, magnet_temperature)
+              * design.conductors_per_band / band_area) / design.pole_pairs
+    to_phase = np.zeros((centres.size, 3))
+    to_phase[np.arange(centres.size), phase] = scale * sign
+    return centres - w / 2, centres + w / 2, to_phase, phase_axes(design)
+
+
+def phase_torques(design: ActuatorDesign, theta: np.ndarray,
+                  magnet_temperature: float = 20.0) -> np.ndarray:
+    """Torque on the rotor per ampere in each phase, N m/A, shape (len(theta), 3)."""
+    theta = np.atleast_1d(np.asarray(theta, dtype=float))[:, None]
+    p = design.pole_pairs
+    lo_edge, hi_edge, to_phase, _ = _winding(design, float(magnet_temperature))
     half = design.rotor_arc / 2
-    lo = np.maximum(centres[None, :] - w / 2 - theta[:, None], -half)
-    hi = np.minimum(centres[None, :] + w / 2 - theta[:, None], half)
-    ang = np.where(hi > lo, (np.cos(p * lo) - np.cos(p * hi)) / p, 0.0)
-    per_band = -(design.active_length * _radial_integral(design, magnet_temperature)
-                 * design.conductors_per_band / band_area) * sign[None, :] * ang
-    out = np.zeros((theta.size, 3))
-    for k in range(3):
-        out[:, k] = per_band[:, phase == k].sum(axis=1)
-    return out
+    lo = np.maximum(lo_edge - theta, -half)
+    hi = np.minimum(hi_edge - theta, half)
+    ang = np.where(hi > lo, np.cos(p * lo) - np.cos(p * hi), 0.0)
+    return ang @ to_phase
 
 
 def phase_currents(design: ActuatorDesign, theta: np.ndarray, i_q: float | np.ndarray,
                    i_d: float | np.ndarray = 0.0) -> np.ndarray:
     """Field-oriented phase currents, A, shape (len(theta), 3)."""
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
-    ang = design.pole_pairs * theta[:, None] - phase_axes(design)[None, :]
+    ang = design.pole_pairs * theta[:, None] - _winding(design, 20.0)[3]
     return np.asarray(i_d)[..., None] * np.cos(ang) + np.asarray(i_q)[..., None] * np.sin(ang)
 
 

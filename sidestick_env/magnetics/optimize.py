@@ -29,6 +29,7 @@ scaled by the 3D/closed-form ratio (output space mapping) until the 3D model agr
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -314,11 +315,12 @@ def sweep(weights: list[float], settings: Settings = Settings(), base: ActuatorD
     confirmation), for the torque/efficiency trade-off."""
     out = []
     for k, g in enumerate(weights):
-        s = Settings(**{**settings.__dict__, "weights": (g, 1.0 - g), "confirm": 0})
-        say = (lambda msg, milestone=False, k=k, g=g: progress(
-            f"sweep {k + 1}/{len(weights)} (gamma_1 = {g:g}): {msg}", milestone)
-            if progress else None)
-        out.append(optimize(s, base, say))
+        def say(msg: str, milestone: bool = False, k: int = k, g: float = g) -> None:
+            if progress is not None:
+                progress(f"sweep {k + 1}/{len(weights)} (gamma_1 = {g:g}): {msg}", milestone)
+
+        point = dataclasses.replace(settings, weights=(g, 1.0 - g), confirm=0)
+        out.append(optimize(point, base, say))
     return out
 
 
