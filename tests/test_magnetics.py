@@ -74,7 +74,8 @@ def test_reference_3d_map_rated_torque_ripple_symmetry(map3d, reference):
     assert tm.method.startswith("3D magpylib")
     assert abs(tm.rated_torque / 3.2 - 1) < 0.10
     print(f"\n3D reference: Kt {tm.kt_nominal:.4f} N m/A, rated torque {tm.rated_torque:.4f} N m "
-          f"({100 * (tm.rated_torque / 3.2 - 1):+.2f} % from 3.2), ripple +-{100 * tm.ripple:.3f} %")
+          f"({100 * (tm.rated_torque / 3.2 - 1):+.2f} % from 3.2), "
+          f"ripple +-{100 * tm.ripple:.3f} %")
     assert 1e-3 < tm.ripple < 0.05  # the arc ends show (the closed form has none)
     inside = tm.theta[np.abs(tm.theta) <= reference.travel + 1e-12]
     kt = tm.kt(inside)
@@ -158,7 +159,8 @@ def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_
     kt_seen = torque[on] / current[on]
     print(f"\ndelivered Kt over {np.degrees(angles[on].min()):.1f}..."
           f"{np.degrees(angles[on].max()):.1f} deg: peak-to-peak "
-          f"{100 * np.ptp(kt_seen) / np.mean(kt_seen):.2f} % (map ripple +-{100 * tm.ripple:.2f} %)")
+          f"{100 * np.ptp(kt_seen) / np.mean(kt_seen):.2f} % "
+          f"(map ripple +-{100 * tm.ripple:.2f} %)")
     assert np.ptp(kt_seen) / np.mean(kt_seen) > 0.5 * tm.ripple > 1e-3  # the ripple shows
     np.testing.assert_allclose(kt_seen, tm.kt(angles[on], 1.0), rtol=1e-9)
 
@@ -230,6 +232,23 @@ def test_design_optimize_command(tmp_path, capsys):
     TorqueMap.load(tmp_path / "optimized_torque_map.json")
     assert main(["design", "optimize", "--weights", "0.7", "0.7"]) == 2
     assert "sum to 1 (paper eq. 8)" in capsys.readouterr().err
+
+
+def test_plots_write_labelled_pngs(tmp_path, reference, map3d):
+    from sidestick_env.magnetics import plots
+
+    theta = map3d.theta
+    files = [
+        plots.airgap_field(reference, tmp_path / "field.png", n=121),
+        plots.kt_over_travel({"3D": map3d, "closed form": TorqueMap.closed_form(reference)},
+                             tmp_path / "kt.png"),
+        plots.phase_torques(theta, {"closed form": closed_form.phase_torques(reference, theta)},
+                            tmp_path / "phases.png"),
+        plots.tradeoff([0.0, 0.5, 1.0], [3.5, 8.6, 9.0], [0.51, 0.33, 0.26],
+                       tmp_path / "tradeoff.png", speed=100 * DEG),
+    ]
+    for f in files:
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_closed_form_torque_is_one_call(reference):

@@ -107,7 +107,8 @@ class Candidate:
 
     @property
     def label(self) -> str:
-        return f"p={self.pole_pairs}, {self.poles} poles ({self.poles * 180 / self.pole_pairs:g} deg)"
+        arc = self.poles * 180 / self.pole_pairs
+        return f"p={self.pole_pairs}, {self.poles} poles ({arc:g} deg)"
 
 
 @dataclass
@@ -333,7 +334,7 @@ def summary(result: Result) -> str:
     cols = {"closed form": result.closed_form}
     if result.model3d is not None:
         cols["3D"] = result.model3d
-    perf = result.model3d or result.closed_form
+    ps = list(cols.values())
     t2 = TABLE2
     lines = [
         f"optimum: p = {d.pole_pairs}, {d.poles} poles, alpha_r = {d.rotor_arc / DEG:g} deg, "
@@ -345,13 +346,20 @@ def summary(result: Result) -> str:
         f"||f_1|| = {result.norms[0]:.4f} N m, ||f_2|| = {result.norms[1]:.4f} (reference "
         f"design, closed form); 3D/closed-form Kt correction in the last local search "
         f"{result.kt_correction:.4f}",
+        "variables (bounds): " + ", ".join(f"{n} [{lo:g}, {hi:g}]" for n, lo, hi in VARIABLES)
+        + f" (SI); every constraint imposed with a relative margin of {MARGIN:g}",
+        f"fixed, from the base design: rated current density {d.rated_current_density / 1e6:g} "
+        f"A/mm^2 peak (assumed), max fill factor {d.max_fill_factor:g} (assumed), gaps "
+        f"{d.gap * 1e3:g} mm, yokes {d.yoke_thickness * 1e3:g} mm, {d.turns_per_phase} turns per "
+        f"phase, {d.segments_per_pole} segments per pole, remanence {d.materials.remanence:g} T",
         "",
-        table(["figure", "unit", "paper Table 2", "this optimum (" + perf.model.split(":")[0] + ")"],
-              [["torque", "N m", f"{t2['torque']:.2f}", f"{perf.torque:.3f}"],
-               ["mass", "kg", f"{t2['mass']:.2f}", f"{perf.mass:.3f}"],
+        table(["figure", "unit", "paper Table 2", *(f"this optimum, {k}" for k in cols)],
+              [["torque", "N m", f"{t2['torque']:.2f}", *(f"{p.torque:.3f}" for p in ps)],
+               ["mass", "kg", f"{t2['mass']:.2f}", *(f"{p.mass:.3f}" for p in ps)],
                ["torque per mass", "N m/kg",
                 f"{t2['torque_per_mass']:.2f} as printed ({t2['torque'] / t2['mass']:.2f} = "
-                f"3.17/0.95: the table is inconsistent)", f"{perf.torque_per_mass:.3f}"]]),
+                f"3.17/0.95: the table is inconsistent)",
+                *(f"{p.torque_per_mass:.3f}" for p in ps)]]),
         "",
         report(cols, result.settings.op),
         "",

@@ -96,9 +96,9 @@ def tradeoff(weights: Sequence[float], torque: Sequence[float], efficiency: Sequ
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ax.plot(efficiency, torque, "o-")
-    for g, e, t in zip(weights, efficiency, torque):
-        ax.annotate(f"gamma_1 = {g:.2f}", (e, t), textcoords="offset points", xytext=(5, 5),
-                    fontsize=8)
+    for n, (g, e, t) in enumerate(zip(weights, efficiency, torque)):
+        ax.annotate(f"gamma_1 = {g:.2f}", (e, t), textcoords="offset points",
+                    xytext=(6, 6 if n % 2 else -12), fontsize=8)
     ax.set_xlabel(f"efficiency eq. 10 at {speed / DEG:g} deg/s and rated current")
     ax.set_ylabel("torque at rated current (N m)")
     ax.set_title("Torque / efficiency trade-off (closed-form optima)")
