@@ -126,6 +126,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .magnetics.cli import add_commands
+
     ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -155,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="skip the Smith predictor offset study")
     cp.add_argument("--seed", type=int, default=0)
     cp.set_defaults(func=cmd_compare)
+
+    add_commands(sub)
     return ap
 
 
