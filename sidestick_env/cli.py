@@ -105,10 +105,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if offsets:
         print("\n== Steady offset under a constant load (constant_load scenario, "
               f"w = {next(iter(offsets.values()))['load']:g} N m)")
-        print(table(["controller", "predictor", "measured r - theta (rad)", "theory (rad)",
-                     "t_d w / B (rad)"],
-                    [[n, o["predictor"], o["offset_measured"], o["offset_theory"],
-                      o["t_d_w_over_B"]] for n, o in offsets.items()]))
+        print(table(["controller", "predictor", "demand at rest (N m)",
+                     "measured r - theta (rad)", "theory (rad)", "t_d w / B (rad)"],
+                    [[n, o["predictor"], o["demand_at_rest"], o["offset_measured"],
+                      o["offset_theory"], o["t_d_w_over_B"]] for n, o in offsets.items()]))
     if comp.sweep:
         print(f"\n== Robustness: {args.sweep} seeded random episodes per controller")
         print(table(["controller", "mean RMS %", "worst RMS %", "mean RMS vs r(t-t_d) %",

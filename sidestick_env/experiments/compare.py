@@ -243,7 +243,8 @@ OFFSET_STUDY = (
 
 def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]:
     """Steady offset under the constant load of ``constant_load``: measured (mean of r - theta
-    over the last 0.5 s) against each controller's theory (``steady_offset``, DESIGN §5).
+    over the last 0.5 s) against each controller's theory (``steady_offset``, DESIGN §5) for
+    the torque it demands at rest (the load times Kt_nom / Kt(theta): the map's ripple).
 
     The paper's Smith predictor (eq. 19-20) leads the measurement by t_d w / B at rest under a
     load w, which integral action on the predicted error cannot see; the filtered Smith
@@ -258,10 +259,11 @@ def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]
         policy = controllers.make(name, **options)
         traj = run_episode(env, policy, seed=seed)
         tail = traj.time >= traj.time[-1] - 0.5
+        held = float(np.mean(traj["demand"][tail, 0]))
         out[label] = {"controller": name, "options": options, "load": w,
-                      "predictor": policy.predictor_name,
+                      "predictor": policy.predictor_name, "demand_at_rest": held,
                       "offset_measured": float(np.mean((traj["reference"] - traj["angle"])[tail, 0])),
-                      "offset_theory": policy.steady_offset(model, w),
+                      "offset_theory": policy.steady_offset(model, held),
                       "t_d_w_over_B": model.delay * w / model.B}
     return out
 
