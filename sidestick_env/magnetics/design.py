@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import jsonfile
+
 DEG = math.pi / 180.0
 
 
@@ -332,12 +334,7 @@ class ActuatorDesign:
     @classmethod
     def load(cls, path: str | Path) -> "ActuatorDesign":
         path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise FileNotFoundError(f"design file {path} does not exist") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"design file {path} is not valid JSON: {exc}") from None
+        data = jsonfile.read(path, "design")
         try:
             return cls.from_dict(data)
         except (TypeError, ValueError) as exc:

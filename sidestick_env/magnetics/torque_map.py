@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import jsonfile
 from .design import DEG, ActuatorDesign
 
 FORMAT = "sidestick-torque-map/1"
@@ -226,12 +227,7 @@ class TorqueMap:
     @classmethod
     def load(cls, path: str | Path) -> "TorqueMap":
         path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise FileNotFoundError(f"torque map file {path} does not exist") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"torque map file {path} is not valid JSON: {exc}") from None
+        data = jsonfile.read(path, "torque map")
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"torque map file {path}: 'format' must be {FORMAT!r}")
         missing = {"theta", "i_q", "torque", "rated_current"} - set(data)
