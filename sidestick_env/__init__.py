@@ -31,4 +31,12 @@ if "Sidestick-v0" not in gymnasium.registry:
                        order_enforce=False, disable_env_checker=True)
 
 __all__ = ["SidestickEnv", "Trajectory", "run_episode", "PlantModel", "SCENARIOS", "Scenario",
-           "get_scenario", "__version__"]
+           "get_scenario", "RerunRecorder", "__version__"]
+
+
+def __getattr__(name: str):
+    # RerunRecorder imports rerun (~0.6 s): only when asked for
+    if name == "RerunRecorder":
+        from .recorder import RerunRecorder
+        return RerunRecorder
+    raise AttributeError(f"module 'sidestick_env' has no attribute {name!r}")

@@ -25,13 +25,12 @@ def _options(pairs: Sequence[str]) -> dict[str, Any]:
 
 def _check_writable(path: Path, what: str) -> None:
     """Fail before any simulation runs if ``path`` cannot be written."""
-    parent = path.expanduser().resolve().parent
-    if not parent.is_dir():
-        raise SystemExit(f"{what} {path}: folder {parent} does not exist")
-    import os
+    from .paths import check_writable
 
-    if not os.access(parent, os.W_OK):
-        raise SystemExit(f"{what} {path}: folder {parent} is not writable")
+    try:
+        check_writable(path, what)
+    except OSError as exc:
+        raise SystemExit(f"sidestick: error: {exc}") from None
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
@@ -62,6 +61,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     policy = controllers.make(args.controller, **options)
     if args.json:
         _check_writable(Path(args.json), "--json")
+    if args.rrd:
+        _check_writable(Path(args.rrd), "--rrd")
     env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, delay=args.delay)
     traj = run_episode(env, policy, seed=args.seed)
     results = {axis: metrics.compute(traj, axis) for axis in traj.meta["axes"]}
@@ -78,6 +79,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         Path(args.json).write_text(json.dumps(payload, default=_jsonable))
         print(f"\nwrote {args.json}")
+    if args.rrd:
+        from .experiments.recording import record
+
+        name = f"{args.controller}_{args.predictor}" if args.predictor else args.controller
+        record(args.rrd, {(scenario.name, name): traj}, name=f"sidestick run {name}")
+        print(f"\nwrote {args.rrd} (open with: rerun {args.rrd})")
     return 0
 
 
@@ -97,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--delay", type=float, default=0.05, help="input delay t_d, s")
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--json", default=None, help="write trajectory and metrics here")
+    rp.add_argument("--rrd", default=None, help="write a rerun recording (.rrd) here")
     rp.set_defaults(func=cmd_run)
     return ap
 

@@ -1,0 +1,430 @@
+"""Headless rerun recordings (``.rrd``) of runs, with a default layout that opens ready to read.
+
+One file per command, written by a file sink (no viewer, no network). Each run lives under
+``/{scenario}/{controller}``:
+
+* ``{group}/{signal}``: a :class:`~sidestick_env.episode.Trajectory` signal as ``Scalars`` in
+  its SI unit (``episode.UNITS``), one series per controlled axis (``angle``, ``reference``,
+  ``demand``, ``delivered_torque``, ``load_torque``) or per actuator (``i_q``,
+  ``temperature``); :data:`DEFAULT_SIGNALS` unless told otherwise;
+* ``{group}/telemetry/{name}``: every telemetry signal of the policy (sigma, rho,
+  theta_pred, omega_pred, u_eq, u_switch, ...);
+* ``gimbal/...``: the stick as shapes posed by the angles (:mod:`.scene`).
+
+``/{scenario}/about`` holds the figures of the scenario's runs and the assumptions as text.
+
+Groups are the views of the default blueprint (:data:`VIEWS`). Everything is on the
+``sim_time`` timeline, a duration that rerun stores in integer ns (``round(t * 1e9)``). Whole
+series go in one ``send_columns`` each. A controller keeps its colour and its name in every
+view (:func:`controller_color`). :func:`read` and :func:`read_blueprint` read a file back with
+rerun's ``RrdReader``.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import contextlib
+import functools
+import json
+import uuid
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Iterator, Mapping, NamedTuple, Sequence
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from ..episode import PER_ACTUATOR, Trajectory, _jsonable
+from ..paths import check_writable
+from ..plant import ACTUATORS, AXES, PlantChanges
+from .report import assumptions_table
+from .scene import gimbal
+
+APPLICATION_ID = "sidestick_env"
+TIMELINE = "sim_time"
+
+# group -> view title (None: logged, in no view)
+VIEWS: dict[str, str | None] = {
+    "position": "position and reference (rad)",
+    "rate": "rate (rad/s)",
+    "torque": "torque (N m)",
+    "sliding_surface": "sliding surface σ, adaptive gain ρ",
+    "current": "current i_q (A)",
+    "temperature": "winding temperature (degC)",
+    "reward": None,
+}
+# name -> (group, shade, line width, shown by default); telemetry names without axis prefix
+STYLE: dict[str, tuple[str, str, float, bool]] = {
+    "angle": ("position", "base", 2.0, True),
+    "reference": ("position", "ref", 1.0, True),
+    "measured_angle": ("position", "light", 1.0, False),
+    "theta_pred": ("position", "dark", 1.0, True),
+    "rate": ("rate", "base", 2.0, True),
+    "reference_rate": ("rate", "ref", 1.0, True),
+    "omega_pred": ("rate", "dark", 1.0, True),
+    "demand": ("torque", "base", 1.5, True),
+    "applied": ("torque", "light", 1.0, False),
+    "delivered_torque": ("torque", "dark", 2.0, True),
+    "load_torque": ("torque", "ref", 1.0, True),
+    "actuator_torque": ("torque", "light", 1.0, False),
+    "u": ("torque", "light", 1.0, False),
+    "u_eq": ("torque", "dark", 1.0, False),
+    "u_switch": ("torque", "light", 1.0, True),
+    "sigma": ("sliding_surface", "base", 2.0, True),
+    "rho": ("sliding_surface", "dark", 1.0, True),
+    "reaching_ok": ("sliding_surface", "light", 1.0, False),
+    "i_q": ("current", "base", 1.5, True),
+    "temperature": ("temperature", "base", 1.5, True),
+    "reward": ("reward", "base", 1.0, True),
+}
+UNKNOWN = ("sliding_surface", "base", 1.0, True)   # any other telemetry or signal
+# The signals the issue asks for; ``signals=None`` logs every signal of a trajectory.
+DEFAULT_SIGNALS = ("angle", "reference", "demand", "delivered_torque", "load_torque", "i_q",
+                   "temperature")
+
+# Fixed colours (RGB) of the known controllers; others get a stable hue from their name.
+PALETTE: dict[str, tuple[int, int, int]] = {
+    "lqr": (31, 119, 180), "lqr_exact": (31, 119, 180), "lqr_smith": (23, 190, 207),
+    "lqr_filtered_smith": (148, 103, 189),
+    "camacho": (255, 127, 14), "camacho_smith": (188, 189, 34),
+    "aosmc": (44, 160, 44), "aosmc_exact": (44, 160, 44), "aosmc_smith": (214, 39, 40),
+    "aosmc_filtered_smith": (227, 119, 194),
+}
+_SHADES = {"base": (None, 0.0), "light": ((255, 255, 255), 0.45), "dark": ((0, 0, 0), 0.35),
+           "ref": ((128, 128, 128), 0.6)}
+GIMBAL_SPACING = 0.3   # m between the sticks of a scenario's controllers in the 3D view
+
+
+def controller_color(name: str) -> tuple[int, int, int]:
+    """The controller's colour (RGB): fixed for known names, a stable hue from the name
+    otherwise (CRC-32, not Python's per-process ``hash``)."""
+    if name in PALETTE:
+        return PALETTE[name]
+    hue = (zlib.crc32(name.encode()) % 360) / 360.0
+    return tuple(int(round(255 * c)) for c in colorsys.hsv_to_rgb(hue, 0.75, 0.8))
+
+
+def shade(rgb: Sequence[int], kind: str, column: int = 0) -> tuple[int, int, int]:
+    """``rgb`` mixed toward white, black or grey for a signal's role, lighter per column."""
+    target, f = _SHADES[kind]
+    c = np.asarray(rgb, dtype=float)
+    if target is not None:
+        c = (1 - f) * c + f * np.asarray(target, dtype=float)
+    c = c + (255 - c) * min(0.15 * column, 0.6)
+    return tuple(int(round(x)) for x in c)
+
+
+def run_path(scenario: str, *parts: str) -> str:
+    """The entity path of a run: ``/{scenario}/{controller}[/...]``, each part escaped."""
+    return "".join(f"/{rr.escape_entity_path_part(p)}" for p in (scenario, *parts))
+
+
+@dataclass(frozen=True)
+class Series:
+    """What one logged signal is: its name, a label per column (axis or actuator) and
+    whether it is policy telemetry."""
+
+    name: str
+    columns: tuple[str, ...] = ("",)
+    telemetry: bool = False
+
+    @property
+    def style(self) -> tuple[str, str, float, bool]:
+        """(group, shade, line width, shown by default)."""
+        key = self.name.rsplit(".", 1)[-1] if self.telemetry else self.name  # pitch.sigma
+        return STYLE.get(key, UNKNOWN)
+
+    def entity(self, run: str) -> str:
+        leaf = rr.escape_entity_path_part(self.name)
+        return f"{run}/{self.style[0]}/{'telemetry/' if self.telemetry else ''}{leaf}"
+
+
+def series_of(traj: Trajectory, signals: Iterable[str] | None = DEFAULT_SIGNALS
+              ) -> list[tuple[Series, np.ndarray]]:
+    """The signals (``None``: all) and all telemetry of a trajectory, with their arrays."""
+    axes = tuple(traj.meta.get("axes", AXES))
+    names = list(traj.signals) if signals is None else list(signals)
+    out = []
+    for name in names:
+        values = traj.signals[name]
+        cols = ACTUATORS if name in PER_ACTUATOR else (axes if values.ndim == 2 else ("",))
+        out.append((Series(name, tuple(cols)), values))
+    out += [(Series(name, telemetry=True), v) for name, v in traj.telemetry.items()]
+    return out
+
+
+def time_column(time: np.ndarray) -> rr.TimeColumn:
+    """``sim_time`` from seconds, rounded to integer ns (rerun truncates a float array)."""
+    ns = np.round(np.asarray(time, dtype=float) * 1e9).astype(np.int64)
+    return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+@functools.lru_cache(maxsize=4096)
+def series_lines(controller: str, series: Series) -> rr.SeriesLines:
+    """Names, colours, widths and default visibility of a controller's series (built once:
+    converting them is most of the cost of logging them)."""
+    rgb = controller_color(controller)
+    _, kind, width, shown = series.style
+    names = [" ".join(p for p in (controller, series.name, col) if p) for col in series.columns]
+    colors = np.array([(r << 24) | (g << 16) | (b << 8) | 0xFF   # 0xRRGGBBAA
+                       for r, g, b in (shade(rgb, kind, j) for j in range(len(names)))],
+                      dtype=np.uint32)
+    return rr.SeriesLines(names=names, colors=colors, widths=[width] * len(names),
+                          visible_series=[shown] * len(names))
+
+
+class _Arrow:
+    """An arrow array as a component batch (what ``rr.ComponentColumn`` wraps)."""
+
+    def __init__(self, array):
+        self.array = array
+
+    def as_arrow_array(self):
+        return self.array
+
+
+def scalar_column(values: np.ndarray) -> rr.ComponentColumn:
+    """``Scalars:scalars`` of (N,) or (N, n) values, a row of n per time: the column
+    ``rr.Scalars.columns`` builds, made by one pyarrow call (about 8x cheaper)."""
+    import pyarrow as pa
+
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    n = values.shape[1] if values.ndim == 2 else 1
+    return rr.ComponentColumn(rr.Scalars.descriptor_scalars(), _Arrow(pa.array(values.ravel())),
+                              offsets=np.arange(0, values.size + 1, n, dtype=np.int32))
+
+
+class Run(NamedTuple):
+    """A run as the blueprint sees it: entity path, controller and logged series."""
+
+    path: str
+    controller: str
+    series: tuple[Series, ...]
+
+
+def log_static(rec: rr.RecordingStream, run: Run, changes: PlantChanges,
+               offset: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+    """What does not change over a run: series styles, the stick's shapes (placed at
+    ``offset`` m)."""
+    for s in run.series:
+        rec.log(s.entity(run.path), series_lines(run.controller, s), static=True)
+    gimbal(changes).log_static(rec, f"{run.path}/gimbal", controller_color(run.controller),
+                               run.controller, offset)
+
+
+def log_about(rec: rr.RecordingStream, scenario: str,
+              runs: Sequence[tuple[str, Mapping]]) -> None:
+    """``/{scenario}/about``: per run (controller, meta) its policy, seed, parameters and
+    true plant, then the assumed figures (once if the runs share them)."""
+    lines = [f"# {scenario}", ""]
+    tables = []
+    for controller, meta in runs:
+        figures = {k: meta.get(k) for k in ("policy", "seed", "policy_params")}
+        figures["plant"] = meta.get("scenario_figures", {}).get("plant")
+        lines += [f"## {controller}", "", "```json",
+                  json.dumps(figures, indent=1, default=_jsonable), "```", ""]
+        table = assumptions_table(meta.get("assumptions", []))
+        if table not in tables:
+            tables.append(table)
+    lines.append("## Figures that shaped the results (source: paper, design notes, or assumed)")
+    for table in tables:
+        lines += ["", "```", table, "```"]
+    rec.log(f"{run_path(scenario)}/about",
+            rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+def send(rec: rr.RecordingStream, run: Run, changes: PlantChanges, time: np.ndarray,
+         values: Iterable[tuple[Series, np.ndarray]], angles: np.ndarray) -> None:
+    """Samples over ``time`` (s): one ``send_columns`` per series and per hinge of the stick;
+    ``angles`` (N, 2) rad in the order pitch, roll."""
+    index = time_column(time)
+    for s, v in values:
+        rec.send_columns(s.entity(run.path), indexes=[index], columns=[scalar_column(v)])
+    gimbal(changes).send_pose(rec, f"{run.path}/gimbal", index, angles)
+
+
+def plant_changes(meta: Mapping) -> PlantChanges:
+    """The true plant of a run from its meta (the MJCF's if the meta does not say)."""
+    plant = meta.get("scenario_figures", {}).get("plant")
+    return PlantChanges(**plant) if plant else PlantChanges()
+
+
+def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj: Trajectory,
+                   *, signals: Iterable[str] | None = DEFAULT_SIGNALS,
+                   offset: Sequence[float] = (0.0, 0.0, 0.0)) -> Run:
+    """One whole run under ``/{scenario}/{controller}``. An axis the trajectory does not
+    control is not in it: its stick angle is drawn at 0 rad."""
+    values = series_of(traj, signals)
+    run = Run(run_path(scenario, controller), controller, tuple(s for s, _ in values))
+    meta = traj.meta
+    changes = plant_changes(meta)
+    log_static(rec, run, changes, offset)
+    angles = np.zeros((len(traj), len(AXES)))
+    for j, axis in enumerate(meta.get("axes", AXES)):
+        angles[:, AXES.index(axis)] = traj.signals["angle"][:, j]
+    send(rec, run, changes, traj.time, values, angles)
+    return run
+
+
+def views(runs: Mapping[str, Sequence[Run]]) -> dict[str, list[tuple[str, str, list[str]]]]:
+    """Per scenario, the views of the default blueprint as (class, name, contents): a
+    time-series view per group that some run logged, the 3D view, the text of the figures."""
+    out = {}
+    for scenario, members in runs.items():
+        rows = []
+        for group, title in VIEWS.items():
+            contents = [f"+ {r.path}/{group}/**" for r in members
+                        if any(s.style[0] == group for s in r.series)]
+            if title is not None and contents:
+                rows.append(("TimeSeries", title, contents))
+        rows.append(("3D", f"{scenario}: stick", [f"+ {r.path}/gimbal/**" for r in members]))
+        rows.append(("TextDocument", f"{scenario}: figures", [f"+ {run_path(scenario)}/about"]))
+        out[scenario] = rows
+    return out
+
+
+def blueprint(runs: Mapping[str, Sequence[Run]]) -> rrb.Blueprint:
+    """The default layout (:func:`views`): a tab per scenario, a grid of its time-series
+    views beside the 3D view over the runs' figures."""
+    make = {"TimeSeries": lambda name, contents: rrb.TimeSeriesView(
+                name=name, contents=contents, plot_legend=rrb.PlotLegend(visible=True)),
+            "3D": lambda name, contents: rrb.Spatial3DView(name=name, contents=contents),
+            "TextDocument": lambda name, contents: rrb.TextDocumentView(name=name,
+                                                                        contents=contents)}
+    tabs = []
+    for scenario, rows in views(runs).items():
+        built = {kind: [make[kind](name, contents) for k, name, contents in rows if k == kind]
+                 for kind in make}
+        tabs.append(rrb.Horizontal(rrb.Grid(*built["TimeSeries"], grid_columns=2),
+                                   rrb.Vertical(*built["3D"], *built["TextDocument"],
+                                                row_shares=[2, 1]),
+                                   column_shares=[2, 1], name=scenario))
+    return rrb.Blueprint(rrb.Tabs(*tabs), rrb.TimePanel(timeline=TIMELINE),
+                         rrb.BlueprintPanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"), auto_views=False)
+
+
+def open_file(path: str | Path, *, name: str | None = None,
+              default_blueprint: rrb.Blueprint | None = None,
+              recording_id: str | None = None) -> rr.RecordingStream:
+    """A new recording stream that writes to the file ``path`` only (checked first)."""
+    path = check_writable(path, "recording")
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or uuid.uuid4().hex)
+    rec.save(path, default_blueprint=default_blueprint)
+    if name:
+        rec.send_recording_name(name)
+    return rec
+
+
+def close(rec: rr.RecordingStream) -> None:
+    """Flush and disconnect: the file is complete (footer written) when this returns."""
+    rec.flush()
+    rec.disconnect()
+
+
+@contextlib.contextmanager
+def recording(path: str | Path, **kwargs) -> Iterator[rr.RecordingStream]:
+    """``with recording(path) as rec:`` a file stream (:func:`open_file`), closed on exit."""
+    rec = open_file(path, **kwargs)
+    try:
+        yield rec
+    finally:
+        close(rec)
+
+
+def record(path: str | Path, runs: Mapping[tuple[str, str], Trajectory], *,
+           signals: Iterable[str] | None = DEFAULT_SIGNALS, name: str | None = None,
+           recording_id: str | None = None) -> Path:
+    """Write one ``.rrd`` holding every run, keyed (scenario, controller), and the default
+    blueprint. In a scenario's 3D view its sticks stand 0.3 m apart along -y, in the order of
+    ``runs``. ``signals``: which trajectory signals (``None``: all; telemetry always)."""
+    path = check_writable(path, "recording")
+    if not runs:
+        raise ValueError("record: no runs to write")
+    signals = None if signals is None else tuple(signals)
+    members: dict[str, list[Run]] = {}
+    for (scenario, controller), traj in runs.items():
+        members.setdefault(scenario, []).append(Run(
+            run_path(scenario, controller), controller,
+            tuple(s for s, _ in series_of(traj, signals))))
+    with recording(path, name=name or ", ".join(f"{s}/{c}" for s, c in runs),
+                   default_blueprint=blueprint(members), recording_id=recording_id) as rec:
+        for scenario in members:
+            rec.log(run_path(scenario), rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+            log_about(rec, scenario, [(c, t.meta) for (s, c), t in runs.items()
+                                      if s == scenario])
+        placed: dict[str, int] = {}
+        for (scenario, controller), traj in runs.items():
+            i = placed[scenario] = placed.get(scenario, -1) + 1
+            log_trajectory(rec, scenario, controller, traj, signals=signals,
+                           offset=(0.0, -GIMBAL_SPACING * i, 0.0))
+    return path
+
+
+# --- reading back ----------------------------------------------------------------------------
+def read(path: str | Path) -> dict[str, dict[str, object]]:
+    """The recording's data as rerun's ``RrdReader`` returns it: entity path -> component ->
+    values. A temporal entity holds ``TIMELINE`` (int64 ns) and its components as arrays in
+    time order ((N, n) for a list component of fixed length n); a static component holds its
+    last value as a Python object."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    pieces: dict[str, dict[str, list[np.ndarray]]] = {}
+    out: dict[str, dict[str, object]] = {}
+    for chunk in RrdReader(path).stream():
+        batch = chunk.to_record_batch()
+        entity = out.setdefault(chunk.entity_path, {})
+        for field, column in zip(batch.schema, batch.columns):
+            if (field.metadata or {}).get(b"rerun:kind") == b"control":
+                continue
+            if chunk.is_static:
+                entity[field.name] = column.to_pylist()[-1]
+            elif pa.types.is_duration(column.type) or pa.types.is_integer(column.type):
+                pieces.setdefault(chunk.entity_path, {}).setdefault(field.name, []).append(
+                    column.cast(pa.int64()).to_numpy())
+            else:
+                rows, flat = len(column), column
+                while pa.types.is_list(flat.type) or pa.types.is_fixed_size_list(flat.type):
+                    flat = flat.flatten()
+                flat = flat.to_numpy(zero_copy_only=False)
+                pieces.setdefault(chunk.entity_path, {}).setdefault(field.name, []).append(
+                    flat.reshape(rows, -1) if rows and flat.size % rows == 0 else flat)
+    for name, comps in pieces.items():
+        if TIMELINE not in comps:
+            continue
+        ns = np.concatenate(comps[TIMELINE])
+        order = np.argsort(ns, kind="stable")
+        out[name][TIMELINE] = ns[order]
+        for key, parts in comps.items():
+            if key != TIMELINE:
+                out[name][key] = np.concatenate(parts)[order]
+    return out
+
+
+def read_blueprint(path: str | Path) -> list[tuple[str, str, list[str]]]:
+    """The views of the file's (last) blueprint as (class, name, sorted contents), sorted:
+    comparable with the rows of :func:`views`."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    stores = reader.blueprints()
+    if not stores:
+        return []
+    # the newest store: chunk ids are time-ordered (TUIDs, time first in fixed-width hex)
+    last = max(stores, key=lambda store: max(c.id for c in reader.stream(store=store)))
+    entities: dict[str, dict[str, object]] = {}
+    for chunk in reader.stream(store=last):
+        batch = chunk.to_record_batch()
+        for field, column in zip(batch.schema, batch.columns):
+            if (field.metadata or {}).get(b"rerun:kind") == b"data" and len(column):
+                entities.setdefault(chunk.entity_path, {})[field.name] = column.to_pylist()[-1]
+    out = []
+    for entity, comps in entities.items():
+        if "ViewBlueprint:class_identifier" in comps:
+            query = entities.get(f"{entity}/ViewContents", {}).get("ViewContents:query") or []
+            out.append((comps["ViewBlueprint:class_identifier"][0],
+                        (comps.get("ViewBlueprint:display_name") or [""])[0], sorted(query)))
+    return sorted(out)

@@ -1,0 +1,181 @@
+"""``RerunRecorder``: a gymnasium wrapper that records episodes of ``Sidestick-v0`` to rerun.
+
+For RL users: wrap the env, step it as usual, and every (or every chosen) episode lands in a
+``.rrd`` file or in a viewer you started yourself, laid out as the ``sidestick`` command's
+recordings (:mod:`sidestick_env.experiments.recording`) with the episode as the run:
+``/{scenario}/{name}/episode_0003/...`` on the ``sim_time`` timeline.
+
+Sample k is the control period [t_k, t_k + T_s), as in a :class:`~sidestick_env.Trajectory`:
+the state and reference at t_k, the action, and what the plant did in the period. Steps are
+buffered (a few references per step) and sent with ``send_columns`` every ``flush_every``
+steps, at reset and at close.
+
+    env = RerunRecorder(gym.make("sidestick_env:Sidestick-v0"), "episodes.rrd")
+    ...                     # or: rr.init("sidestick_env"); rr.spawn(); RerunRecorder(env)
+    env.close()             # the file is complete
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import gymnasium as gym
+import numpy as np
+import rerun as rr
+
+from .env import SidestickEnv
+from .episode import PER_ACTUATOR
+from .experiments import recording as rec_
+from .plant import ACTUATORS, AXES
+
+# signal -> (source, key): info at t_k ("state"), info after the step ("step"), the
+# observation at t_k ("obs", index within an axis's 4 values), the action, the reward
+_SOURCES: dict[str, tuple[str, Any]] = {
+    "angle": ("state", "angle"), "rate": ("state", "rate"),
+    "reference": ("state", "reference"), "reference_rate": ("obs", 3),
+    "measured_angle": ("obs", 0), "demand": ("action", None),
+    "applied": ("step", "demand"), "delivered_torque": ("step", "delivered_torque"),
+    "load_torque": ("step", "load_torque"), "actuator_torque": ("step", "actuator_torque"),
+    "i_q": ("step", "i_q"), "temperature": ("step", "temperature"), "reward": ("reward", None),
+}
+
+
+class RerunRecorder(gym.Wrapper):
+    """Record episodes of ``Sidestick-v0`` step by step to rerun.
+
+    Exactly one destination: ``path`` (a new ``.rrd`` file, checked now, complete at
+    :meth:`close`), ``recording`` (an ``rr.RecordingStream`` you made, e.g. connected to your
+    viewer), or neither (rerun's current recording, as set by ``rr.init``). ``name`` stands
+    for the agent (colour and legend, as a controller's); ``episode_trigger(i)`` picks the
+    episodes to record (default all); ``signals`` as in
+    :func:`~sidestick_env.experiments.recording.record` (``None``: all 13). ``blueprint``:
+    send the default layout, showing one episode: to a file once, at :meth:`close`, for the
+    last recorded episode; to a stream (a viewer) at each recorded episode, for that one.
+    """
+
+    def __init__(self, env: gym.Env, path: str | Path | None = None,
+                 recording: rr.RecordingStream | None = None, *, name: str = "agent",
+                 flush_every: int = 1000, episode_trigger: Callable[[int], bool] | None = None,
+                 signals: Iterable[str] | None = rec_.DEFAULT_SIGNALS, blueprint: bool = True):
+        super().__init__(env)
+        if not isinstance(env.unwrapped, SidestickEnv):
+            raise TypeError(f"RerunRecorder records Sidestick-v0, not {env.unwrapped!r}")
+        if path is not None and recording is not None:
+            raise ValueError("RerunRecorder: give a path or a recording, not both")
+        if int(flush_every) < 1:
+            raise ValueError(f"flush_every = {flush_every}: must be >= 1 step")
+        names = list(_SOURCES) if signals is None else list(signals)
+        unknown = [s for s in names if s not in _SOURCES]
+        if unknown:
+            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(_SOURCES)}")
+        self._owned = path is not None
+        if path is not None:
+            self.recording = rec_.open_file(path, name=f"{name} on Sidestick-v0")
+        elif recording is not None:
+            self.recording = recording
+        else:
+            self.recording = rr.get_data_recording()
+            if self.recording is None:
+                raise ValueError("RerunRecorder: no path, no recording and no current rerun "
+                                 "recording (call rr.init(...) first, or pass one)")
+        self.name = name
+        self.flush_every = int(flush_every)
+        self.episode_trigger = episode_trigger or (lambda i: True)
+        self.signals = names
+        self.blueprint = blueprint
+        self.episode = -1           # index of the current episode (counted at each reset)
+        self.recorded: list[str] = []   # entity paths of the recorded episodes
+        self._on = False
+        self._run: rec_.Run | None = None
+        self._last: dict[str, list[rec_.Run]] | None = None   # layout of the last episode
+        self._clear()
+
+    # --- gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._flush()
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.episode += 1
+        self._on = bool(self.episode_trigger(self.episode))
+        self._run = None
+        self._seed = seed
+        self._prev = (obs, info)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if self._on:
+            self._obs.append(self._prev[0])
+            self._states.append(self._prev[1])
+            self._actions.append(np.asarray(action, dtype=np.float64).tolist())
+            self._rewards.append(reward)
+            self._steps.append(info)
+            self._prev = (obs, info)
+            if len(self._steps) >= self.flush_every:
+                self._flush()
+        return obs, reward, terminated, truncated, info
+
+    def close(self):
+        """Send what is buffered; a file given by ``path`` is complete when this returns."""
+        self._flush()
+        if self._owned:
+            if self.blueprint and self._last is not None:
+                self.recording.send_blueprint(rec_.blueprint(self._last))
+            rec_.close(self.recording)
+            self._owned = False
+        else:
+            self.recording.flush()
+        super().close()
+
+    # --- buffering -------------------------------------------------------------------------
+    def _clear(self) -> None:
+        self._obs, self._states, self._actions, self._rewards, self._steps = [], [], [], [], []
+
+    def _flush(self) -> None:
+        if not self._steps:
+            return
+        base: SidestickEnv = self.env.unwrapped
+        if self._run is None:
+            self._start(base)
+        ax = [AXES.index(a) for a in base.axes]
+        values = []
+        for s in self._run.series:
+            source, key = _SOURCES[s.name]
+            if source == "state" or source == "step":
+                rows = np.array([i[key] for i in (self._states if source == "state"
+                                                  else self._steps)], dtype=np.float64)
+                v = rows if s.columns == ACTUATORS else rows[:, ax]
+            elif source == "obs":
+                v = np.array(self._obs, dtype=np.float64)[:, key::4]
+            elif source == "action":
+                v = np.array(self._actions, dtype=np.float64).reshape(len(self._steps), -1)
+            else:
+                v = np.array(self._rewards, dtype=np.float64)
+            values.append((s, v))
+        time = np.array([i["time"] for i in self._states], dtype=np.float64)
+        angles = np.array([i["angle"] for i in self._states], dtype=np.float64)
+        rec_.send(self.recording, self._run, base.realized_scenario.plant, time, values, angles)
+        self._clear()
+
+    def _start(self, base: SidestickEnv) -> None:
+        """Static data of a newly recorded episode, and its layout."""
+        scenario = base.realized_scenario
+        axes = tuple(base.axes)
+        series = tuple(rec_.Series(n, ACTUATORS if n in PER_ACTUATOR
+                                   else ("",) if n == "reward" else axes)
+                       for n in self.signals)
+        path = rec_.run_path(scenario.name, self.name, f"episode_{self.episode:04d}")
+        self._run = rec_.Run(path, self.name, series)
+        rec = self.recording
+        first = not self.recorded
+        self.recorded.append(path)
+        self._last = {scenario.name: [self._run]}
+        if first:
+            rec.log(rec_.run_path(scenario.name), rr.ViewCoordinates.RIGHT_HAND_Z_UP,
+                    static=True)
+        rec_.log_static(rec, self._run, scenario.plant)
+        rec_.log_about(rec, scenario.name, [(f"{self.name} episode {self.episode}", {
+            "policy": self.name, "seed": self._seed, "policy_params": {},
+            "scenario_figures": scenario.summary(), "assumptions": base.assumptions()})])
+        if self.blueprint and not self._owned:
+            rec.send_blueprint(rec_.blueprint(self._last))
