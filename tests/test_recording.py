@@ -1,0 +1,231 @@
+"""Rerun recordings, read back with rerun's own reader (rerun.chunk.RrdReader)."""
+
+import os
+import tempfile
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+import rerun as rr
+
+import controllers
+from sidestick_env import RerunRecorder, run_episode
+from sidestick_env.cli import main
+from sidestick_env.experiments import recording as R
+from sidestick_env.experiments import scene
+from sidestick_env.plant import AXES, PlantChanges, build_model
+
+
+class FakeSMC(controllers.LQR):
+    """LQR that also reports sliding-mode telemetry, so its views and entities get exercised."""
+
+    name = "smc_test"
+
+    def telemetry(self):
+        tel = dict(super().telemetry())
+        tel.update(sigma=0.5 * tel["u"], rho=0.25, u_eq=tel["u"], u_switch=0.0,
+                   reaching_ok=1.0)
+        return tel
+
+
+def _runs(make_env, scenario="nominal_step", seed=0):
+    env = make_env(scenario)
+    return {(scenario, "lqr"): run_episode(env, controllers.LQR(), seed=seed),
+            (scenario, "smc_test"): run_episode(env, FakeSMC(), seed=seed)}
+
+
+@pytest.fixture(scope="module")
+def two_scenarios():
+    """LQR and FakeSMC on nominal_step and disturbed, seed 0 (shared: simulating is the cost)."""
+    def make(scenario):
+        return gym.make("sidestick_env:Sidestick-v0", scenario=scenario)
+
+    return _runs(make) | _runs(make, "disturbed")
+
+
+def _ns(time):
+    return np.round(time * 1e9).astype(np.int64)
+
+
+def _assert_holds(data, run, traj, names, telemetry=True):
+    """The named signals (and the telemetry) of ``traj`` are in ``data``, exactly."""
+    for name in names:
+        _assert_series(data, R.Series(name).entity(run), traj.time, traj.signals[name])
+    for name, values in traj.telemetry.items() if telemetry else ():
+        _assert_series(data, R.Series(name, telemetry=True).entity(run), traj.time, values)
+
+
+def _assert_series(data, entity, time, values):
+    assert entity in data, entity
+    assert np.array_equal(data[entity][R.TIMELINE], _ns(time)), entity
+    got = data[entity]["Scalars:scalars"]
+    assert got.shape[0] == len(values), entity
+    assert np.array_equal(got.reshape(values.shape), values, equal_nan=True), entity
+
+
+def test_recording_holds_every_signal_and_the_blueprint(two_scenarios, tmp_path):
+    runs = two_scenarios
+    path = R.record(tmp_path / "runs.rrd", runs, signals=None)
+    data = R.read(path)
+    for (scenario, controller), traj in runs.items():
+        _assert_holds(data, R.run_path(scenario, controller), traj, traj.signals)
+
+    views = R.read_blueprint(path)
+    names = {name for _, name, _ in views}
+    for title in ("position and reference (rad)", "torque (N m)", "current i_q (A)",
+                  "winding temperature (degC)", "sliding surface σ, adaptive gain ρ",
+                  "nominal_step: stick", "disturbed: stick"):
+        assert title in names, title
+    sliding = sum((c for _, n, c in views if n.startswith("sliding")), [])
+    assert "+ /nominal_step/smc_test/sliding_surface/**" in sliding
+    assert not any("/lqr/" in q for q in sliding)   # LQR has no sliding surface
+    assert ("3D", "nominal_step: stick", ["+ /nominal_step/lqr/gimbal/**",
+                                          "+ /nominal_step/smc_test/gimbal/**"]) in views
+
+
+def test_a_controller_keeps_its_colour_and_name_in_every_view(two_scenarios, tmp_path):
+    data = R.read(R.record(tmp_path / "runs.rrd", two_scenarios))
+    rgb = R.controller_color("lqr")
+    base = (rgb[0] << 24) | (rgb[1] << 16) | (rgb[2] << 8) | 0xFF
+    for scenario in ("nominal_step", "disturbed"):
+        run = R.run_path(scenario, "lqr")
+        for entity in (f"{run}/position/angle", f"{run}/torque/demand", f"{run}/current/i_q"):
+            assert data[entity]["SeriesLines:colors"][0] == base, entity
+            assert all(n.startswith("lqr ") for n in data[entity]["SeriesLines:names"])
+        grip = data[f"{run}/gimbal/roll_frame/stick/grip"]
+        assert grip["Capsules3D:colors"] == [base] and grip["Points3D:labels"] == ["lqr"]
+    assert R.controller_color("lqr") != R.controller_color("aosmc")
+    assert R.controller_color("my_pid") == R.controller_color("my_pid")   # CRC-32, stable
+
+
+def test_recording_is_deterministic_for_the_same_seed(make_env, tmp_path):
+    first = R.read(R.record(tmp_path / "a.rrd", _runs(make_env, "random", seed=3)))
+    second = R.read(R.record(tmp_path / "b.rrd", _runs(make_env, "random", seed=3)))
+    first.pop("/__properties")   # start time of the recording
+    second.pop("/__properties")
+    assert first.keys() == second.keys()
+    for entity, comps in first.items():
+        assert comps.keys() == second[entity].keys(), entity
+        for key, value in comps.items():
+            if isinstance(value, np.ndarray):
+                assert np.array_equal(value, second[entity][key], equal_nan=True), (entity, key)
+            else:
+                assert value == second[entity][key], (entity, key)
+    other = R.read(R.record(tmp_path / "c.rrd", _runs(make_env, "random", seed=4)))
+    angle = "/random/lqr/position/angle"
+    assert not np.array_equal(first[angle]["Scalars:scalars"], other[angle]["Scalars:scalars"])
+
+
+def test_the_stick_moves_as_mujoco_poses_it(make_env, tmp_path):
+    """Compose the recorded rerun transforms (x, y, z, w) and compare with MuJoCo's own
+    kinematics at the recorded angles: the grip and the stick's orientation."""
+    traj = run_episode(make_env("two_axis"), controllers.LQR(), seed=0)
+    data = R.read(R.record(tmp_path / "two.rrd", {("two_axis", "lqr"): traj}))
+    root = "/two_axis/lqr/gimbal"
+    q_roll = data[f"{root}/roll_frame"]["Transform3D:quaternion"]
+    q_pitch = data[f"{root}/roll_frame/stick"]["Transform3D:quaternion"]
+    model = build_model(PlantChanges(), visual=True)
+    mj = mujoco.MjData(model)
+    grip_site = model.site("grip_mid")
+    for k in (0, 150, 400, 999):
+        for axis in AXES:
+            mj.qpos[model.joint(axis).qposadr[0]] = traj["angle"][k, AXES.index(axis)]
+        mujoco.mj_kinematics(model, mj)
+        q_stick = scene.quat_mul(q_roll[k], q_pitch[k])
+        np.testing.assert_allclose(q_stick, scene.xyzw(mj.xquat[model.body("stick").id]),
+                                   atol=1e-6)
+        np.testing.assert_allclose(scene.quat_rotate(q_stick, grip_site.pos),
+                                   mj.site_xpos[grip_site.id], atol=1e-6)
+    assert abs(traj["angle"][999, 1]) > 0.1   # roll really moved
+    # MuJoCo's capsule is centred on its pos; rerun's starts at its translation
+    grip = data[f"{root}/roll_frame/stick/grip"]
+    start = np.array(grip["Capsules3D:translations"][0])
+    tip = start + scene.quat_rotate(np.array(grip["Capsules3D:quaternions"][0]),
+                                      np.array([0.0, 0.0, grip["Capsules3D:lengths"][0]]))
+    ends = sorted([start, tip], key=lambda p: p[2])   # the MJCF's quaternion flips z
+    np.testing.assert_allclose(ends, [[0, 0, 0.125], [0, 0, 0.195]], atol=1e-6)
+
+
+def _unwritable_folder(tmp_path):
+    folder = tmp_path / "locked"
+    folder.mkdir()
+    folder.chmod(0o500)
+    for candidate in (folder, "/sys"):
+        try:
+            with tempfile.NamedTemporaryFile(dir=candidate):
+                pass
+        except OSError:
+            return candidate
+    pytest.skip("no folder here refuses a new file (root on a writable /sys)")
+
+
+def test_bad_paths_fail_clearly_before_any_simulation(make_env, tmp_path, monkeypatch):
+    import sidestick_env
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated before checking the path")
+
+    monkeypatch.setattr(sidestick_env, "run_episode", no_simulation)
+    missing = tmp_path / "missing" / "run.rrd"
+    unwritable = os.path.join(_unwritable_folder(tmp_path), "run.rrd")
+    with pytest.raises(SystemExit, match="does not exist"):
+        main(["run", "--rrd", str(missing)])
+    with pytest.raises(SystemExit, match="not writable"):
+        main(["run", "--rrd", unwritable])
+    with pytest.raises(SystemExit, match="is a folder"):
+        main(["run", "--rrd", str(tmp_path)])
+
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        R.record(missing, {})
+    with pytest.raises(PermissionError, match="not writable"):
+        R.record(unwritable, {})
+    env = make_env()
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        RerunRecorder(env, missing)
+    assert env.unwrapped._k == -1   # never reset, never stepped
+
+
+def test_run_writes_a_recording(tmp_path, capsys):
+    out = tmp_path / "run.rrd"
+    assert main(["run", "--predictor", "smith", "--rrd", str(out)]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    data = R.read(out)
+    assert data["/nominal_step/lqr_smith/position/angle"]["Scalars:scalars"].shape == (1000, 1)
+    assert R.read_blueprint(out)
+
+
+def test_wrapper_file_holds_the_steps_it_saw(make_env, tmp_path):
+    path = tmp_path / "agent.rrd"
+    env = RerunRecorder(make_env("two_axis"), path, name="lqr", flush_every=128,
+                        episode_trigger=lambda i: i != 1)
+    first = run_episode(env, controllers.LQR(), seed=0)
+    run_episode(env, controllers.LQR(), seed=1)           # not recorded
+    third = run_episode(env, controllers.LQR(), seed=2)
+    env.reset(seed=3)
+    for _ in range(10):                                    # a partial episode
+        env.step(np.zeros(2))
+    env.close()
+    data = R.read(path)
+    _assert_holds(data, "/two_axis/lqr/episode_0000", first, R.DEFAULT_SIGNALS, False)
+    _assert_holds(data, "/two_axis/lqr/episode_0002", third, R.DEFAULT_SIGNALS, False)
+    assert not any("episode_0001" in e for e in data)
+    assert len(data["/two_axis/lqr/episode_0003/position/angle"][R.TIMELINE]) == 10
+    assert env.recorded == [f"/two_axis/lqr/episode_{i:04d}" for i in (0, 2, 3)]
+    assert ("3D", "two_axis: stick", ["+ /two_axis/lqr/episode_0003/gimbal/**"]) \
+        in R.read_blueprint(path)
+
+
+def test_wrapper_records_to_a_stream_it_is_given(make_env, tmp_path):
+    """As to a viewer the user started: the user's stream, left open by the wrapper."""
+    rec = rr.RecordingStream("my_training")
+    rec.save(tmp_path / "mine.rrd")
+    env = RerunRecorder(make_env(), recording=rec, signals=None)
+    traj = run_episode(env, controllers.LQR(), seed=0)
+    env.close()
+    rec.log("/after", rr.TextLog("still open"))
+    rec.flush()
+    rec.disconnect()
+    data = R.read(tmp_path / "mine.rrd")
+    _assert_holds(data, "/nominal_step/agent/episode_0000", traj, traj.signals, False)
+    assert "/after" in data
