@@ -138,7 +138,7 @@ class RerunRecorder(gym.Wrapper):
         if self._run is None:
             self._start(base)
         ax = [AXES.index(a) for a in base.axes]
-        values = []
+        values = {}
         for s in self._run.series:
             source, key = _SOURCES[s.name]
             if source == "state" or source == "step":
@@ -151,7 +151,7 @@ class RerunRecorder(gym.Wrapper):
                 v = np.array(self._actions, dtype=np.float64).reshape(len(self._steps), -1)
             else:
                 v = np.array(self._rewards, dtype=np.float64)
-            values.append((s, v))
+            values[s] = v
         time = np.array([i["time"] for i in self._states], dtype=np.float64)
         angles = np.array([i["angle"] for i in self._states], dtype=np.float64)
         rec_.send(self.recording, self._run, base.realized_scenario.plant, time, values, angles)

@@ -49,19 +49,17 @@ def _ns(time):
 
 
 def _assert_holds(data, run, traj, names, telemetry=True):
-    """The named signals (and the telemetry) of ``traj`` are in ``data``, exactly."""
+    """The named signals (and the telemetry) of ``traj`` are in ``data``, exactly: same
+    times, same lengths, same values."""
+    time, signals, tel = R.run_signals(data, run)
+    assert np.array_equal(time, np.round(traj.time * 1e9).astype(np.int64))
+    assert sorted(signals) == sorted(names)
     for name in names:
-        _assert_series(data, R.Series(name).entity(run), traj.time, traj.signals[name])
-    for name, values in traj.telemetry.items() if telemetry else ():
-        _assert_series(data, R.Series(name, telemetry=True).entity(run), traj.time, values)
-
-
-def _assert_series(data, entity, time, values):
-    assert entity in data, entity
-    assert np.array_equal(data[entity][R.TIMELINE], _ns(time)), entity
-    got = data[entity]["Scalars:scalars"]
-    assert got.shape[0] == len(values), entity
-    assert np.array_equal(got.reshape(values.shape), values, equal_nan=True), entity
+        assert signals[name].shape == traj.signals[name].shape, name
+        assert np.array_equal(signals[name], traj.signals[name]), name
+    assert sorted(tel) == (sorted(traj.telemetry) if telemetry else [])
+    for name, values in tel.items():
+        assert np.array_equal(values, traj.telemetry[name], equal_nan=True), name
 
 
 def test_recording_holds_every_signal_and_the_blueprint(two_scenarios, tmp_path):
@@ -78,7 +76,7 @@ def test_recording_holds_every_signal_and_the_blueprint(two_scenarios, tmp_path)
                   "nominal_step: stick", "disturbed: stick"):
         assert title in names, title
     sliding = sum((c for _, n, c in views if n.startswith("sliding")), [])
-    assert "+ /nominal_step/smc_test/sliding_surface/**" in sliding
+    assert "+ /nominal_step/smc_test/sliding_surface" in sliding
     assert not any("/lqr/" in q for q in sliding)   # LQR has no sliding surface
     assert ("3D", "nominal_step: stick", ["+ /nominal_step/lqr/gimbal/**",
                                           "+ /nominal_step/smc_test/gimbal/**"]) in views
@@ -90,9 +88,10 @@ def test_a_controller_keeps_its_colour_and_name_in_every_view(two_scenarios, tmp
     base = (rgb[0] << 24) | (rgb[1] << 16) | (rgb[2] << 8) | 0xFF
     for scenario in ("nominal_step", "disturbed"):
         run = R.run_path(scenario, "lqr")
-        for entity in (f"{run}/position/angle", f"{run}/torque/demand", f"{run}/current/i_q"):
-            assert data[entity]["SeriesLines:colors"][0] == base, entity
-            assert all(n.startswith("lqr ") for n in data[entity]["SeriesLines:names"])
+        for group in ("position", "torque", "current", "temperature"):
+            legend = data[f"{run}/{group}"]
+            assert legend["SeriesLines:colors"][0] == base, group   # the group's first signal
+            assert all(n.startswith("lqr ") for n in legend["SeriesLines:names"])
         grip = data[f"{run}/gimbal/roll_frame/stick/grip"]
         assert grip["Capsules3D:colors"] == [base] and grip["Points3D:labels"] == ["lqr"]
     assert R.controller_color("lqr") != R.controller_color("aosmc")
@@ -113,7 +112,7 @@ def test_recording_is_deterministic_for_the_same_seed(make_env, tmp_path):
             else:
                 assert value == second[entity][key], (entity, key)
     other = R.read(R.record(tmp_path / "c.rrd", _runs(make_env, "random", seed=4)))
-    angle = "/random/lqr/position/angle"
+    angle = "/random/lqr/position"
     assert not np.array_equal(first[angle]["Scalars:scalars"], other[angle]["Scalars:scalars"])
 
 
@@ -191,7 +190,8 @@ def test_run_writes_a_recording(tmp_path, capsys):
     assert main(["run", "--predictor", "smith", "--rrd", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
     data = R.read(out)
-    assert data["/nominal_step/lqr_smith/position/angle"]["Scalars:scalars"].shape == (1000, 1)
+    time, signals, telemetry = R.run_signals(data, "/nominal_step/lqr_smith")
+    assert signals["angle"].shape == (1000, 1) and "theta_pred" in telemetry
     assert R.read_blueprint(out)
 
 
@@ -210,7 +210,7 @@ def test_wrapper_file_holds_the_steps_it_saw(make_env, tmp_path):
     _assert_holds(data, "/two_axis/lqr/episode_0000", first, R.DEFAULT_SIGNALS, False)
     _assert_holds(data, "/two_axis/lqr/episode_0002", third, R.DEFAULT_SIGNALS, False)
     assert not any("episode_0001" in e for e in data)
-    assert len(data["/two_axis/lqr/episode_0003/position/angle"][R.TIMELINE]) == 10
+    assert len(data["/two_axis/lqr/episode_0003/position"][R.TIMELINE]) == 10
     assert env.recorded == [f"/two_axis/lqr/episode_{i:04d}" for i in (0, 2, 3)]
     assert ("3D", "two_axis: stick", ["+ /two_axis/lqr/episode_0003/gimbal/**"]) \
         in R.read_blueprint(path)

@@ -3,21 +3,22 @@
 One file per command, written by a file sink (no viewer, no network). Each run lives under
 ``/{scenario}/{controller}``:
 
-* ``{group}/{signal}``: a :class:`~sidestick_env.episode.Trajectory` signal as ``Scalars`` in
-  its SI unit (``episode.UNITS``), one series per controlled axis (``angle``, ``reference``,
-  ``demand``, ``delivered_torque``, ``load_torque``) or per actuator (``i_q``,
-  ``temperature``); :data:`DEFAULT_SIGNALS` unless told otherwise;
-* ``{group}/telemetry/{name}``: every telemetry signal of the policy (sigma, rho,
-  theta_pred, omega_pred, u_eq, u_switch, ...);
+* ``{group}`` (``position``, ``torque``, ``current``, ...): the run's signals of that group
+  side by side in one ``Scalars`` entity, a series per column (per controlled axis, per
+  actuator, one for telemetry), in SI units (``episode.UNITS``); its legend (``SeriesLines``)
+  and ``SidestickSeries`` (signal, column label, unit, telemetry or not, per column) are
+  static. Trajectory signals are :data:`DEFAULT_SIGNALS` unless told otherwise; policy
+  telemetry (sigma, rho, theta_pred, omega_pred, u_eq, u_switch, ...) is always there;
 * ``gimbal/...``: the stick as shapes posed by the angles (:mod:`.scene`).
 
 ``/{scenario}/about`` holds the figures of the scenario's runs and the assumptions as text.
 
-Groups are the views of the default blueprint (:data:`VIEWS`). Everything is on the
-``sim_time`` timeline, a duration that rerun stores in integer ns (``round(t * 1e9)``). Whole
-series go in one ``send_columns`` each. A controller keeps its colour and its name in every
-view (:func:`controller_color`). :func:`read` and :func:`read_blueprint` read a file back with
-rerun's ``RrdReader``.
+A group is a view of the default blueprint (:data:`VIEWS`). Everything is on the ``sim_time``
+timeline, a duration that rerun stores in integer ns (``round(t * 1e9)``). A group's whole
+series go in one ``send_columns`` (one entity per group, not per signal: each entity costs a
+rerun call and a chunk, and that, not the data, is most of the cost of writing). A controller
+keeps its colour and its name in every view (:func:`controller_color`). :func:`read`,
+:func:`run_signals` and :func:`read_blueprint` read a file back with rerun's ``RrdReader``.
 """
 
 from __future__ import annotations
@@ -35,12 +36,13 @@ from typing import Iterable, Iterator, Mapping, NamedTuple, Sequence
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import Chunk
 
-from ..episode import PER_ACTUATOR, Trajectory, _jsonable
+from ..episode import PER_ACTUATOR, UNITS, Trajectory, _jsonable
 from ..paths import check_writable
 from ..plant import ACTUATORS, AXES, PlantChanges
 from .report import assumptions_table
-from .scene import gimbal
+from .scene import _Arrow, gimbal, static_chunk
 
 APPLICATION_ID = "sidestick_env"
 TIMELINE = "sim_time"
@@ -80,6 +82,9 @@ STYLE: dict[str, tuple[str, str, float, bool]] = {
     "reward": ("reward", "base", 1.0, True),
 }
 UNKNOWN = ("sliding_surface", "base", 1.0, True)   # any other telemetry or signal
+TELEMETRY_UNITS = {"theta_pred": "rad", "omega_pred": "rad/s", "u": "N m", "u_eq": "N m",
+                   "u_switch": "N m"}
+SERIES_ARCHETYPE = "SidestickSeries"   # per group entity: which signal each column is
 # The signals the issue asks for; ``signals=None`` logs every signal of a trajectory.
 DEFAULT_SIGNALS = ("angle", "reference", "demand", "delivered_torque", "load_torque", "i_q",
                    "temperature")
@@ -136,9 +141,10 @@ class Series:
         key = self.name.rsplit(".", 1)[-1] if self.telemetry else self.name  # pitch.sigma
         return STYLE.get(key, UNKNOWN)
 
-    def entity(self, run: str) -> str:
-        leaf = rr.escape_entity_path_part(self.name)
-        return f"{run}/{self.style[0]}/{'telemetry/' if self.telemetry else ''}{leaf}"
+    @property
+    def unit(self) -> str:
+        key = self.name.rsplit(".", 1)[-1]
+        return TELEMETRY_UNITS.get(key, "") if self.telemetry else UNITS.get(key, "")
 
 
 def series_of(traj: Trajectory, signals: Iterable[str] | None = DEFAULT_SIGNALS
@@ -161,28 +167,46 @@ def time_column(time: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
 
 
+class Run(NamedTuple):
+    """A run as the blueprint sees it: entity path, controller and logged series."""
+
+    path: str
+    controller: str
+    series: tuple[Series, ...]
+
+    def groups(self) -> dict[str, tuple[Series, ...]]:
+        """The series by group (one entity each: ``{path}/{group}``), in logging order."""
+        out: dict[str, list[Series]] = {}
+        for s in self.series:
+            out.setdefault(s.style[0], []).append(s)
+        return {g: tuple(members) for g, members in out.items()}
+
+
 @functools.lru_cache(maxsize=4096)
-def series_lines(controller: str, series: Series) -> rr.SeriesLines:
-    """Names, colours, widths and default visibility of a controller's series (built once:
-    converting them is most of the cost of logging them)."""
+def group_style(controller: str, series: tuple[Series, ...]) -> Chunk:
+    """A group entity's legend (names, colours, widths, default visibility per column) and
+    which signal each column is (``SidestickSeries``: signal, column, unit, telemetry), as a
+    static chunk template (:func:`~.scene.static_chunk`), built once per controller and
+    group."""
     rgb = controller_color(controller)
-    _, kind, width, shown = series.style
-    names = [" ".join(p for p in (controller, series.name, col) if p) for col in series.columns]
-    colors = np.array([(r << 24) | (g << 16) | (b << 8) | 0xFF   # 0xRRGGBBAA
-                       for r, g, b in (shade(rgb, kind, j) for j in range(len(names)))],
-                      dtype=np.uint32)
-    return rr.SeriesLines(names=names, colors=colors, widths=[width] * len(names),
-                          visible_series=[shown] * len(names))
-
-
-class _Arrow:
-    """An arrow array as a component batch (what ``rr.ComponentColumn`` wraps)."""
-
-    def __init__(self, array):
-        self.array = array
-
-    def as_arrow_array(self):
-        return self.array
+    names, colors, widths, shown, signal, column, unit, telemetry = ([] for _ in range(8))
+    for s in series:
+        _, kind, width, visible = s.style
+        for j, col in enumerate(s.columns):
+            names.append(" ".join(p for p in (controller, s.name, col) if p))
+            r, g, b = shade(rgb, kind, j)
+            colors.append((r << 24) | (g << 16) | (b << 8) | 0xFF)   # 0xRRGGBBAA
+            widths.append(width)
+            shown.append(visible)
+            signal.append(s.name)
+            column.append(col)
+            unit.append(s.unit)
+            telemetry.append(s.telemetry)
+    return static_chunk(
+        rr.SeriesLines(names=names, colors=np.array(colors, dtype=np.uint32), widths=widths,
+                       visible_series=shown),
+        rr.DynamicArchetype(SERIES_ARCHETYPE, components={
+            "signal": signal, "column": column, "unit": unit, "telemetry": telemetry}))
 
 
 def scalar_column(values: np.ndarray) -> rr.ComponentColumn:
@@ -196,22 +220,16 @@ def scalar_column(values: np.ndarray) -> rr.ComponentColumn:
                               offsets=np.arange(0, values.size + 1, n, dtype=np.int32))
 
 
-class Run(NamedTuple):
-    """A run as the blueprint sees it: entity path, controller and logged series."""
-
-    path: str
-    controller: str
-    series: tuple[Series, ...]
-
-
 def log_static(rec: rr.RecordingStream, run: Run, changes: PlantChanges,
                offset: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
-    """What does not change over a run: series styles, the stick's shapes (placed at
+    """What does not change over a run, in one call: legends, the stick's shapes (placed at
     ``offset`` m)."""
-    for s in run.series:
-        rec.log(s.entity(run.path), series_lines(run.controller, s), static=True)
-    gimbal(changes).log_static(rec, f"{run.path}/gimbal", controller_color(run.controller),
-                               run.controller, offset)
+    chunks = [group_style(run.controller, members).with_entity_path(f"{run.path}/{group}")
+              for group, members in run.groups().items()]
+    chunks += gimbal(changes).static_chunks(f"{run.path}/gimbal",
+                                            controller_color(run.controller), run.controller,
+                                            offset)
+    rec.send_chunks(chunks)
 
 
 def log_about(rec: rr.RecordingStream, scenario: str,
@@ -236,12 +254,14 @@ def log_about(rec: rr.RecordingStream, scenario: str,
 
 
 def send(rec: rr.RecordingStream, run: Run, changes: PlantChanges, time: np.ndarray,
-         values: Iterable[tuple[Series, np.ndarray]], angles: np.ndarray) -> None:
-    """Samples over ``time`` (s): one ``send_columns`` per series and per hinge of the stick;
-    ``angles`` (N, 2) rad in the order pitch, roll."""
+         values: Mapping[Series, np.ndarray], angles: np.ndarray) -> None:
+    """Samples over ``time`` (s), one ``send_columns`` per group (its series side by side)
+    and per hinge of the stick; ``angles`` (N, 2) rad in the order pitch, roll."""
     index = time_column(time)
-    for s, v in values:
-        rec.send_columns(s.entity(run.path), indexes=[index], columns=[scalar_column(v)])
+    n = len(time)
+    for group, members in run.groups().items():
+        block = np.concatenate([np.reshape(values[s], (n, -1)) for s in members], axis=1)
+        rec.send_columns(f"{run.path}/{group}", indexes=[index], columns=[scalar_column(block)])
     gimbal(changes).send_pose(rec, f"{run.path}/gimbal", index, angles)
 
 
@@ -256,8 +276,8 @@ def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj
                    offset: Sequence[float] = (0.0, 0.0, 0.0)) -> Run:
     """One whole run under ``/{scenario}/{controller}``. An axis the trajectory does not
     control is not in it: its stick angle is drawn at 0 rad."""
-    values = series_of(traj, signals)
-    run = Run(run_path(scenario, controller), controller, tuple(s for s, _ in values))
+    values = dict(series_of(traj, signals))
+    run = Run(run_path(scenario, controller), controller, tuple(values))
     meta = traj.meta
     changes = plant_changes(meta)
     log_static(rec, run, changes, offset)
@@ -275,8 +295,7 @@ def views(runs: Mapping[str, Sequence[Run]]) -> dict[str, list[tuple[str, str, l
     for scenario, members in runs.items():
         rows = []
         for group, title in VIEWS.items():
-            contents = [f"+ {r.path}/{group}/**" for r in members
-                        if any(s.style[0] == group for s in r.series)]
+            contents = [f"+ {r.path}/{group}" for r in members if group in r.groups()]
             if title is not None and contents:
                 rows.append(("TimeSeries", title, contents))
         rows.append(("3D", f"{scenario}: stick", [f"+ {r.path}/gimbal/**" for r in members]))
@@ -402,6 +421,36 @@ def read(path: str | Path) -> dict[str, dict[str, object]]:
             if key != TIMELINE:
                 out[name][key] = np.concatenate(parts)[order]
     return out
+
+
+def run_signals(data: Mapping[str, Mapping[str, object]], run: str
+                ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(time in ns, signals, telemetry) of the run at entity path ``run`` in ``data``
+    (:func:`read`), split back into a Trajectory's arrays: (N, n) per axis or actuator, (N,)
+    for a single unlabelled column."""
+    time, signals, telemetry = None, {}, {}
+    for entity, comps in data.items():
+        names = comps.get(f"{SERIES_ARCHETYPE}:signal")
+        if names is None or entity.rpartition("/")[0] != run:
+            continue
+        if time is None:
+            time = comps[TIMELINE]
+        elif not np.array_equal(time, comps[TIMELINE]):
+            raise ValueError(f"{entity}: its times differ from the run's other groups")
+        block = comps["Scalars:scalars"]
+        columns = comps[f"{SERIES_ARCHETYPE}:column"]
+        is_tel = comps[f"{SERIES_ARCHETYPE}:telemetry"]
+        j = 0
+        while j < len(names):
+            k = j
+            while k < len(names) and names[k] == names[j] and is_tel[k] == is_tel[j]:
+                k += 1
+            out = telemetry if is_tel[j] else signals
+            out[names[j]] = block[:, j] if k == j + 1 and columns[j] == "" else block[:, j:k]
+            j = k
+    if time is None:
+        raise KeyError(f"no run at {run!r}")
+    return time, signals, telemetry
 
 
 def read_blueprint(path: str | Path) -> list[tuple[str, str, list[str]]]:

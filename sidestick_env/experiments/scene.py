@@ -14,7 +14,9 @@ from typing import Sequence
 
 import mujoco
 import numpy as np
+import pyarrow as pa
 import rerun as rr
+from rerun.chunk import Chunk
 
 from ..plant import AXES, PlantChanges, build_model
 
@@ -53,6 +55,39 @@ def hinge(axis: Sequence[float], angle: np.ndarray) -> np.ndarray:
                            np.cos(half)[:, None]], axis=1)
 
 
+def static_chunk(*archetypes) -> Chunk:
+    """The archetypes as one static chunk, a template to place with ``with_entity_path``:
+    sending prebuilt chunks costs a tenth of ``rr.log`` (whose Python side dominates)."""
+    columns = [rr.ComponentColumn(batch.component_descriptor(), batch,
+                                  lengths=[len(batch.as_arrow_array())])
+               for archetype in archetypes for batch in archetype.as_component_batches()]
+    return Chunk.from_columns("/", [], columns)
+
+
+class _Arrow:
+    """An arrow array as a component batch (what ``rr.ComponentColumn`` wraps)."""
+
+    def __init__(self, array: pa.Array):
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+# rerun's own arrow type of one quaternion (fixed-size list of 4 float32, items not null)
+_QUATERNION = next(iter(rr.Transform3D.columns(quaternion=[[0.0, 0.0, 0.0, 1.0]]))) \
+    .as_arrow_array().type.value_type
+
+
+def quaternion_column(q: np.ndarray) -> rr.ComponentColumn:
+    """``Transform3D:quaternion`` of (N, 4) x, y, z, w rows, one per time: the column
+    ``rr.Transform3D.columns`` builds, made by one pyarrow call."""
+    q = np.ascontiguousarray(q, dtype=np.float32)
+    values = pa.FixedSizeListArray.from_arrays(pa.array(q.ravel()), type=_QUATERNION)
+    return rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(), _Arrow(values),
+                              offsets=np.arange(len(q) + 1, dtype=np.int32))
+
+
 @functools.lru_cache(maxsize=8)
 def gimbal(changes: PlantChanges = PlantChanges()) -> "Gimbal":
     """The :class:`Gimbal` of a plant (built once per plant: compiling and converting the
@@ -82,33 +117,39 @@ class Gimbal:
         if grip.bodyid[0] != site.bodyid[0]:
             raise ValueError(f"geom {GRIP_GEOM!r} and site {LABEL_SITE!r} must share a body")
         self._grip = (int(grip.id), int(grip.bodyid[0]), site.pos + (0.0, 0.0, 0.05))
-        # Built once: converting shapes to arrow is most of the cost of logging them. All of a
-        # body's shapes sit on the body's own entity (one log call per body).
-        self._static: list[list[object]] = []
-        for b in range(m.nbody):
+        # Built once, as static chunks: converting shapes is most of the cost of logging
+        # them. All of a body's shapes sit on the body's own entity (one chunk per body).
+        self._world = self._shapes(0, skip=grip.id)
+        self._static: list[tuple[str, Chunk]] = []   # (path relative to the root, chunk)
+        for b in range(1, m.nbody):
             parts: list[object] = []
-            if b and (np.any(m.body_pos[b] != 0) or b not in self.hinges):
+            shapes = self._shapes(b, skip=grip.id)
+            childless = not np.any(m.body_parentid[1:] == b)
+            if (np.any(m.body_pos[b] != 0) or b not in self.hinges) \
+                    and (shapes or not childless or b == self._grip[1]):
                 # a hinged body gets its rotation over time: only its translation is static
                 fixed = {} if b in self.hinges else {"quaternion": xyzw(m.body_quat[b])}
                 parts.append(rr.Transform3D(translation=m.body_pos[b], **fixed))
-            self._static.append(parts + self._shapes(b, skip=grip.id))
-        self._marks: dict[tuple, list[object]] = {}   # (colour, label) -> grip and label
+            if parts + shapes:   # none: nothing to draw (the hands-off hand)
+                self._static.append((self.paths[b], static_chunk(*parts, *shapes)))
+        self._placed: dict[tuple[float, ...], Chunk] = {}    # offset -> world body
+        self._marks: dict[tuple, Chunk] = {}                 # (colour, label) -> grip, label
 
-    def log_static(self, rec: rr.RecordingStream, root: str, color: Sequence[int],
-                   label: str, offset: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
-        """Shapes and fixed transforms, static: ``root`` placed at ``offset`` m, the grip in
-        ``color`` (RGB) and ``label`` above it (at ``.../stick/grip``)."""
+    def static_chunks(self, root: str, color: Sequence[int], label: str,
+                      offset: Sequence[float] = (0.0, 0.0, 0.0)) -> list[Chunk]:
+        """Shapes and fixed transforms as static chunks under ``root``: placed at ``offset``
+        m, the grip in ``color`` (RGB) and ``label`` above it (at ``.../stick/grip``)."""
         key = (tuple(int(c) for c in color), label)
         g, body, at = self._grip
         if key not in self._marks:
-            self._marks[key] = self._shapes(body, only=g, color=key[0]) + [rr.Points3D(
-                [at], radii=0.004, colors=[key[0]], labels=[label], show_labels=True)]
-        for b, parts in enumerate(self._static):
-            if b == 0:
-                parts = [rr.Transform3D(translation=offset)] + parts
-            if parts:
-                rec.log(root + self.paths[b], *parts, static=True)
-        rec.log(f"{root}{self.paths[body]}/grip", *self._marks[key], static=True)
+            self._marks[key] = static_chunk(*self._shapes(body, only=g, color=key[0]), rr.Points3D(
+                [at], radii=0.004, colors=[key[0]], labels=[label], show_labels=True))
+        where = tuple(float(x) for x in offset)
+        if where not in self._placed:
+            self._placed[where] = static_chunk(rr.Transform3D(translation=where), *self._world)
+        return ([self._placed[where].with_entity_path(root)]
+                + [chunk.with_entity_path(root + rel) for rel, chunk in self._static]
+                + [self._marks[key].with_entity_path(f"{root}{self.paths[body]}/grip")])
 
     def send_pose(self, rec: rr.RecordingStream, root: str, time: rr.TimeColumn,
                   angles: np.ndarray) -> None:
@@ -118,8 +159,7 @@ class Gimbal:
             q = hinge(axis, angles[:, AXES.index(axis_name)])
             if np.any(m.body_quat[b] != (1.0, 0.0, 0.0, 0.0)):
                 q = quat_mul(xyzw(m.body_quat[b]), q)
-            rec.send_columns(root + self.paths[b], indexes=[time],
-                             columns=rr.Transform3D.columns(quaternion=q))
+            rec.send_columns(root + self.paths[b], indexes=[time], columns=[quaternion_column(q)])
 
     def _shapes(self, body: int, skip: int = -1, only: int | None = None,
                 color: Sequence[int] | None = None) -> list[object]:
