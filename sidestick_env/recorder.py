@@ -17,6 +17,8 @@ steps, at reset and at close.
 
 from __future__ import annotations
 
+import operator
+from itertools import chain
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -39,6 +41,13 @@ _SOURCES: dict[str, tuple[str, Any]] = {
     "load_torque": ("step", "load_torque"), "actuator_torque": ("step", "actuator_torque"),
     "i_q": ("step", "i_q"), "temperature": ("step", "temperature"), "reward": ("reward", None),
 }
+
+
+def _rows(items: list, key: Any, width: int) -> np.ndarray:
+    """(N, width) floats from ``item[key]`` (a sequence of ``width`` floats) of each item
+    (``np.fromiter``: about twice as fast as ``np.array`` on a list of tuples)."""
+    flat = chain.from_iterable(map(operator.itemgetter(key), items))
+    return np.fromiter(flat, np.float64, len(items) * width).reshape(len(items), width)
 
 
 class RerunRecorder(gym.Wrapper):
@@ -89,6 +98,7 @@ class RerunRecorder(gym.Wrapper):
         self._on = False
         self._run: rec_.Run | None = None
         self._last: dict[str, list[rec_.Run]] | None = None   # layout of the last episode
+        self._about = None   # the scenario whose figures were last logged
         self._clear()
 
     # --- gymnasium API ---------------------------------------------------------------------
@@ -99,21 +109,20 @@ class RerunRecorder(gym.Wrapper):
         self._on = bool(self.episode_trigger(self.episode))
         self._run = None
         self._seed = seed
-        self._prev = (obs, info)
+        self._prev = (obs, 0.0, False, False, info)
         return obs, info
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
+        out = self.env.step(action)   # (obs, reward, terminated, truncated, info)
         if self._on:
-            self._obs.append(self._prev[0])
-            self._states.append(self._prev[1])
-            self._actions.append(np.asarray(action, dtype=np.float64).tolist())
-            self._rewards.append(reward)
-            self._steps.append(info)
-            self._prev = (obs, info)
-            if len(self._steps) >= self.flush_every:
+            # the step before (state at t_k), a copy of the action, the step's outcome
+            buf = self._buf
+            buf.append((self._prev, action.tolist() if type(action) is np.ndarray
+                        else list(action), out))
+            self._prev = out
+            if len(buf) >= self.flush_every:
                 self._flush()
-        return obs, reward, terminated, truncated, info
+        return out
 
     def close(self):
         """Send what is buffered; a file given by ``path`` is complete when this returns."""
@@ -129,31 +138,33 @@ class RerunRecorder(gym.Wrapper):
 
     # --- buffering -------------------------------------------------------------------------
     def _clear(self) -> None:
-        self._obs, self._states, self._actions, self._rewards, self._steps = [], [], [], [], []
+        self._buf: list[tuple] = []
 
     def _flush(self) -> None:
-        if not self._steps:
+        if not self._buf:
             return
         base: SidestickEnv = self.env.unwrapped
         if self._run is None:
             self._start(base)
         ax = [AXES.index(a) for a in base.axes]
+        states = [b[0][4] for b in self._buf]
+        steps = [b[2][4] for b in self._buf]
         values = {}
         for s in self._run.series:
             source, key = _SOURCES[s.name]
             if source == "state" or source == "step":
-                rows = np.array([i[key] for i in (self._states if source == "state"
-                                                  else self._steps)], dtype=np.float64)
+                width = len(ACTUATORS) if s.columns == ACTUATORS else len(AXES)
+                rows = _rows(states if source == "state" else steps, key, width)
                 v = rows if s.columns == ACTUATORS else rows[:, ax]
             elif source == "obs":
-                v = np.array(self._obs, dtype=np.float64)[:, key::4]
+                v = _rows([b[0] for b in self._buf], 0, 4 * len(ax))[:, key::4]
             elif source == "action":
-                v = np.array(self._actions, dtype=np.float64).reshape(len(self._steps), -1)
+                v = _rows(self._buf, 1, len(ax))
             else:
-                v = np.array(self._rewards, dtype=np.float64)
+                v = np.fromiter((b[2][1] for b in self._buf), np.float64, len(self._buf))
             values[s] = v
-        time = np.array([i["time"] for i in self._states], dtype=np.float64)
-        angles = np.array([i["angle"] for i in self._states], dtype=np.float64)
+        time = np.fromiter(map(operator.itemgetter("time"), states), np.float64, len(states))
+        angles = _rows(states, "angle", len(AXES))
         rec_.send(self.recording, self._run, base.realized_scenario.plant, time, values, angles)
         self._clear()
 
@@ -174,8 +185,10 @@ class RerunRecorder(gym.Wrapper):
             rec.log(rec_.run_path(scenario.name), rr.ViewCoordinates.RIGHT_HAND_Z_UP,
                     static=True)
         rec_.log_static(rec, self._run, scenario.plant)
-        rec_.log_about(rec, scenario.name, [(f"{self.name} episode {self.episode}", {
-            "policy": self.name, "seed": self._seed, "policy_params": {},
-            "scenario_figures": scenario.summary(), "assumptions": base.assumptions()})])
+        if scenario != self._about:   # the figures change with the draw of `random`
+            self._about = scenario
+            rec_.log_about(rec, scenario.name, [(f"{self.name}, from episode {self.episode}", {
+                "policy": self.name, "seed": self._seed, "policy_params": {},
+                "scenario_figures": scenario.summary(), "assumptions": base.assumptions()})])
         if self.blueprint and not self._owned:
             rec.send_blueprint(rec_.blueprint(self._last))
