@@ -11,8 +11,8 @@ buffered (a few references per step) and sent with ``send_columns`` every ``flus
 steps, at reset and at close.
 
     env = RerunRecorder(gym.make("sidestick_env:Sidestick-v0"), "episodes.rrd")
-    ...                     # or: rr.init("sidestick_env"); rr.spawn(); RerunRecorder(env)
-    env.close()             # the file is complete
+    ...                 # or, to a viewer you started (`rerun`): rr.init("my_agent");
+    env.close()         # rr.connect_grpc(); env = RerunRecorder(gym.make(...))
 """
 
 from __future__ import annotations

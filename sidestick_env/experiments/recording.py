@@ -42,7 +42,7 @@ from ..episode import PER_ACTUATOR, UNITS, Trajectory, _jsonable
 from ..paths import check_writable
 from ..plant import ACTUATORS, AXES, PlantChanges
 from .report import assumptions_table
-from .scene import _Arrow, gimbal, static_chunk
+from .scene import ArrowBatch, gimbal, static_chunk
 
 APPLICATION_ID = "sidestick_env"
 TIMELINE = "sim_time"
@@ -216,7 +216,8 @@ def scalar_column(values: np.ndarray) -> rr.ComponentColumn:
 
     values = np.ascontiguousarray(values, dtype=np.float64)
     n = values.shape[1] if values.ndim == 2 else 1
-    return rr.ComponentColumn(rr.Scalars.descriptor_scalars(), _Arrow(pa.array(values.ravel())),
+    return rr.ComponentColumn(rr.Scalars.descriptor_scalars(),
+                              ArrowBatch(pa.array(values.ravel())),
                               offsets=np.arange(0, values.size + 1, n, dtype=np.int32))
 
 
@@ -307,9 +308,19 @@ def views(runs: Mapping[str, Sequence[Run]]) -> dict[str, list[tuple[str, str, l
 def blueprint(runs: Mapping[str, Sequence[Run]]) -> rrb.Blueprint:
     """The default layout (:func:`views`): a tab per scenario, a grid of its time-series
     views beside the 3D view over the runs' figures."""
+    def eye(n: int) -> rrb.EyeControls3D:
+        """Looking at n sticks in a row from the front right, all in sight."""
+        target = np.array([0.0, -GIMBAL_SPACING * (n - 1) / 2, 0.05])
+        far = 0.45 + 0.22 * (n - 1)   # m
+        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, look_target=target,
+                                 position=target + far * np.array([0.7, -0.7, 0.35]),
+                                 eye_up=(0.0, 0.0, 1.0))
+
     make = {"TimeSeries": lambda name, contents: rrb.TimeSeriesView(
-                name=name, contents=contents, plot_legend=rrb.PlotLegend(visible=True)),
-            "3D": lambda name, contents: rrb.Spatial3DView(name=name, contents=contents),
+                name=name, contents=contents,
+                plot_legend=rrb.PlotLegend(rrb.Corner2D.RightBottom, visible=True)),
+            "3D": lambda name, contents: rrb.Spatial3DView(name=name, contents=contents,
+                                                           eye_controls=eye(len(contents))),
             "TextDocument": lambda name, contents: rrb.TextDocumentView(name=name,
                                                                         contents=contents)}
     tabs = []
@@ -386,8 +397,8 @@ def record(path: str | Path, runs: Mapping[tuple[str, str], Trajectory], *,
 def read(path: str | Path) -> dict[str, dict[str, object]]:
     """The recording's data as rerun's ``RrdReader`` returns it: entity path -> component ->
     values. A temporal entity holds ``TIMELINE`` (int64 ns) and its components as arrays in
-    time order ((N, n) for a list component of fixed length n); a static component holds its
-    last value as a Python object."""
+    time order ((N, n) for a list component of fixed length n; these files give an entity
+    one temporal component); a static component holds its last value as a Python object."""
     import pyarrow as pa
     from rerun.chunk import RrdReader
 

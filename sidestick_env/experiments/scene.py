@@ -64,7 +64,7 @@ def static_chunk(*archetypes) -> Chunk:
     return Chunk.from_columns("/", [], columns)
 
 
-class _Arrow:
+class ArrowBatch:
     """An arrow array as a component batch (what ``rr.ComponentColumn`` wraps)."""
 
     def __init__(self, array: pa.Array):
@@ -84,7 +84,7 @@ def quaternion_column(q: np.ndarray) -> rr.ComponentColumn:
     ``rr.Transform3D.columns`` builds, made by one pyarrow call."""
     q = np.ascontiguousarray(q, dtype=np.float32)
     values = pa.FixedSizeListArray.from_arrays(pa.array(q.ravel()), type=_QUATERNION)
-    return rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(), _Arrow(values),
+    return rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(), ArrowBatch(values),
                               offsets=np.arange(len(q) + 1, dtype=np.int32))
 
 
