@@ -29,6 +29,7 @@ import rerun as rr
 from .env import SidestickEnv
 from .episode import PER_ACTUATOR
 from .experiments import recording as rec_
+from .experiments.scene import gimbal
 from .plant import ACTUATORS, AXES
 
 # signal -> (source, key): info at t_k ("state"), info after the step ("step"), the
@@ -165,7 +166,7 @@ class RerunRecorder(gym.Wrapper):
             values[s] = v
         time = np.fromiter(map(operator.itemgetter("time"), states), np.float64, len(states))
         angles = _rows(states, "angle", len(AXES))
-        rec_.send(self.recording, self._run, base.realized_scenario.plant, time, values, angles)
+        rec_.send(self.recording, self._run, self._stick, time, values, angles)
         self._clear()
 
     def _start(self, base: SidestickEnv) -> None:
@@ -184,7 +185,8 @@ class RerunRecorder(gym.Wrapper):
         if first:
             rec.log(rec_.run_path(scenario.name), rr.ViewCoordinates.RIGHT_HAND_Z_UP,
                     static=True)
-        rec_.log_static(rec, self._run, scenario.plant)
+        self._stick = gimbal(scenario.plant, base.mjcf)
+        rec_.log_static(rec, self._run, self._stick)
         if scenario != self._about:   # the figures change with the draw of `random`
             self._about = scenario
             rec_.log_about(rec, scenario.name, [(f"{self.name}, from episode {self.episode}", {

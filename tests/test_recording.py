@@ -99,8 +99,10 @@ def test_a_controller_keeps_its_colour_and_name_in_every_view(two_scenarios, tmp
 
 
 def test_recording_is_deterministic_for_the_same_seed(make_env, tmp_path):
-    first = R.read(R.record(tmp_path / "a.rrd", _runs(make_env, "random", seed=3)))
-    second = R.read(R.record(tmp_path / "b.rrd", _runs(make_env, "random", seed=3)))
+    a = R.record(tmp_path / "a.rrd", _runs(make_env, "random", seed=3))
+    b = R.record(tmp_path / "b.rrd", _runs(make_env, "random", seed=3))
+    assert R.read_blueprint(a) == R.read_blueprint(b)   # its ids are random, not its views
+    first, second = R.read(a), R.read(b)
     first.pop("/__properties")   # start time of the recording
     second.pop("/__properties")
     assert first.keys() == second.keys()

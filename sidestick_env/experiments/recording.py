@@ -42,7 +42,7 @@ from ..episode import PER_ACTUATOR, UNITS, Trajectory, _jsonable
 from ..paths import check_writable
 from ..plant import ACTUATORS, AXES, PlantChanges
 from .report import assumptions_table
-from .scene import ArrowBatch, gimbal, static_chunk
+from .scene import ArrowBatch, Gimbal, gimbal, static_chunk
 
 APPLICATION_ID = "sidestick_env"
 TIMELINE = "sim_time"
@@ -152,6 +152,10 @@ def series_of(traj: Trajectory, signals: Iterable[str] | None = DEFAULT_SIGNALS
     """The signals (``None``: all) and all telemetry of a trajectory, with their arrays."""
     axes = tuple(traj.meta.get("axes", AXES))
     names = list(traj.signals) if signals is None else list(signals)
+    unknown = [n for n in names if n not in traj.signals]
+    if unknown:
+        raise ValueError(f"signals {unknown} are not in the trajectory; it has "
+                         f"{', '.join(traj.signals)}")
     out = []
     for name in names:
         values = traj.signals[name]
@@ -221,15 +225,14 @@ def scalar_column(values: np.ndarray) -> rr.ComponentColumn:
                               offsets=np.arange(0, values.size + 1, n, dtype=np.int32))
 
 
-def log_static(rec: rr.RecordingStream, run: Run, changes: PlantChanges,
+def log_static(rec: rr.RecordingStream, run: Run, stick: Gimbal,
                offset: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
     """What does not change over a run, in one call: legends, the stick's shapes (placed at
     ``offset`` m)."""
     chunks = [group_style(run.controller, members).with_entity_path(f"{run.path}/{group}")
               for group, members in run.groups().items()]
-    chunks += gimbal(changes).static_chunks(f"{run.path}/gimbal",
-                                            controller_color(run.controller), run.controller,
-                                            offset)
+    chunks += stick.static_chunks(f"{run.path}/gimbal", controller_color(run.controller),
+                                  run.controller, offset)
     rec.send_chunks(chunks)
 
 
@@ -254,7 +257,7 @@ def log_about(rec: rr.RecordingStream, scenario: str,
             rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN), static=True)
 
 
-def send(rec: rr.RecordingStream, run: Run, changes: PlantChanges, time: np.ndarray,
+def send(rec: rr.RecordingStream, run: Run, stick: Gimbal, time: np.ndarray,
          values: Mapping[Series, np.ndarray], angles: np.ndarray) -> None:
     """Samples over ``time`` (s), one ``send_columns`` per group (its series side by side)
     and per hinge of the stick; ``angles`` (N, 2) rad in the order pitch, roll."""
@@ -263,7 +266,7 @@ def send(rec: rr.RecordingStream, run: Run, changes: PlantChanges, time: np.ndar
     for group, members in run.groups().items():
         block = np.concatenate([np.reshape(values[s], (n, -1)) for s in members], axis=1)
         rec.send_columns(f"{run.path}/{group}", indexes=[index], columns=[scalar_column(block)])
-    gimbal(changes).send_pose(rec, f"{run.path}/gimbal", index, angles)
+    stick.send_pose(rec, f"{run.path}/gimbal", index, angles)
 
 
 def plant_changes(meta: Mapping) -> PlantChanges:
@@ -275,17 +278,17 @@ def plant_changes(meta: Mapping) -> PlantChanges:
 def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj: Trajectory,
                    *, signals: Iterable[str] | None = DEFAULT_SIGNALS,
                    offset: Sequence[float] = (0.0, 0.0, 0.0)) -> Run:
-    """One whole run under ``/{scenario}/{controller}``. An axis the trajectory does not
-    control is not in it: its stick angle is drawn at 0 rad."""
+    """One whole run under ``/{scenario}/{controller}``, its stick drawn from the packaged
+    MJCF. An axis the trajectory does not control is not in it: its angle is drawn at 0 rad."""
     values = dict(series_of(traj, signals))
     run = Run(run_path(scenario, controller), controller, tuple(values))
     meta = traj.meta
-    changes = plant_changes(meta)
-    log_static(rec, run, changes, offset)
+    stick = gimbal(plant_changes(meta))
+    log_static(rec, run, stick, offset)
     angles = np.zeros((len(traj), len(AXES)))
     for j, axis in enumerate(meta.get("axes", AXES)):
         angles[:, AXES.index(axis)] = traj.signals["angle"][:, j]
-    send(rec, run, changes, traj.time, values, angles)
+    send(rec, run, stick, traj.time, values, angles)
     return run
 
 

@@ -10,6 +10,7 @@ the hinge rotations as MuJoCo does. Quaternions: MuJoCo stores w, x, y, z; rerun
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 from typing import Sequence
 
 import mujoco
@@ -18,6 +19,7 @@ import pyarrow as pa
 import rerun as rr
 from rerun.chunk import Chunk
 
+from .. import paths
 from ..plant import AXES, PlantChanges, build_model
 
 GRIP_GEOM = "grip"      # drawn in the controller's colour
@@ -88,18 +90,25 @@ def quaternion_column(q: np.ndarray) -> rr.ComponentColumn:
                               offsets=np.arange(len(q) + 1, dtype=np.int32))
 
 
+def gimbal(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths.MJCF) -> "Gimbal":
+    """The :class:`Gimbal` drawing a plant. What it draws depends only on the MJCF and on
+    whether a hand is on the grip, so one is built per such pair (compiling the model and
+    converting its shapes is most of the cost of logging them)."""
+    return _gimbal(changes.hand_mass > 0, str(mjcf))
+
+
 @functools.lru_cache(maxsize=8)
-def gimbal(changes: PlantChanges = PlantChanges()) -> "Gimbal":
-    """The :class:`Gimbal` of a plant (built once per plant: compiling and converting the
-    shapes is most of the cost of logging them)."""
-    return Gimbal(changes)
+def _gimbal(hand: bool, mjcf: str) -> "Gimbal":
+    return Gimbal(hand, mjcf)
 
 
 class Gimbal:
     """Body tree and shapes of the visual model; logs them under a root entity."""
 
-    def __init__(self, changes: PlantChanges = PlantChanges()):
-        m = self.model = build_model(changes, visual=True)
+    def __init__(self, hand: bool = False, mjcf: str | Path = paths.MJCF):
+        # the hand's mass only decides whether it is drawn (hands-off: transparent)
+        m = self.model = build_model(PlantChanges(hand_mass=1.0 if hand else 0.0), mjcf,
+                                     visual=True)
         self.paths: list[str] = []   # per body, relative to the root ("" = world)
         self.hinges: dict[int, tuple[str, np.ndarray]] = {}   # body id -> (axis name, axis)
         for b in range(m.nbody):
