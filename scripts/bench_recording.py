@@ -8,6 +8,8 @@
   (goal < 20 % of the simulation time; the median of the rounds' shares, since this machine's
   speed drifts between rounds). The real ``sidestick compare`` also computes metrics and
   tables, so there the share is smaller.
+* Importing rerun-sdk, once per process (in a fresh interpreter, after ``sidestick_env``):
+  a command that writes a recording pays it on top.
 
     python scripts/bench_recording.py [--repeats 7] [--scenarios nominal_step disturbed]
 """
@@ -16,6 +18,8 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -91,6 +95,15 @@ def bench_record(scenarios: list[str], repeats: int, folder: Path) -> None:
           f"{len(sims)} rounds' shares)")
 
 
+def bench_import(repeats: int) -> None:
+    code = ("import time, sidestick_env; t = time.perf_counter(); import rerun; "
+            "print(time.perf_counter() - t)")
+    times = [float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                  check=True).stdout) for _ in range(repeats)]
+    print(f"import rerun (once per process, after sidestick_env) "
+          f"{statistics.median(times) * 1e3:.0f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
@@ -101,6 +114,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         bench_wrapper(args.scenario, args.repeats, args.flush_every, Path(folder))
         bench_record(args.scenarios, args.repeats, Path(folder))
+    bench_import(3)
 
 
 if __name__ == "__main__":
