@@ -1,7 +1,11 @@
 """Rerun recordings, read back with rerun's own reader (rerun.chunk.RrdReader)."""
 
 import os
+import shutil
+import subprocess
+import sys
 import tempfile
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -113,9 +117,19 @@ def test_recording_is_deterministic_for_the_same_seed(make_env, tmp_path):
                 assert np.array_equal(value, second[entity][key], equal_nan=True), (entity, key)
             else:
                 assert value == second[entity][key], (entity, key)
-    other = R.read(R.record(tmp_path / "c.rrd", _runs(make_env, "random", seed=4)))
+    c = R.record(tmp_path / "c.rrd", _runs(make_env, "random", seed=4))
     angle = "/random/lqr/position"
-    assert not np.array_equal(first[angle]["Scalars:scalars"], other[angle]["Scalars:scalars"])
+    assert not np.array_equal(first[angle]["Scalars:scalars"],
+                              R.read(c)[angle]["Scalars:scalars"])
+    # rerun's own command agrees: it loads the files, same seed same data, another not
+    cli = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+    if cli:
+        def rrd(*args):
+            return subprocess.run([cli, "rrd", *map(str, args)], capture_output=True).returncode
+
+        assert rrd("verify", a, b, c) == 0
+        assert rrd("compare", a, b) == 0
+        assert rrd("compare", a, c) != 0
 
 
 def test_the_stick_moves_as_mujoco_poses_it(make_env, tmp_path):
