@@ -4,10 +4,12 @@
   wrapped (to a file, flushes at ``flush_every`` and at reset included), median over blocks;
   the added cost per step (goal < 20 us). Closing the file is reported apart (once per file).
 * A multi-run set (default 2 scenarios x 3 LQR predictors): simulating it (``gym.make`` +
-  ``run_episode`` per run) against writing its recording with ``record``, in the same round
-  (goal < 20 % of the simulation time; the median of the rounds' shares, since this machine's
-  speed drifts between rounds). The real ``sidestick compare`` also computes metrics and
-  tables, so there the share is smaller.
+  ``run_episode`` per run) against writing its recording, in the same round (goal < 20 % of
+  the simulation time; the median of the rounds' shares, since this machine's speed drifts
+  between rounds), two ways: ``record`` once all runs are done, and ``RunRecording.add`` as
+  each run finishes (rerun then encodes in the background while the next run simulates; what
+  that adds is the round's time less the plain simulation's).
+  The real ``sidestick compare`` also computes metrics and tables: there the share is smaller.
 * Importing rerun-sdk, once per process (in a fresh interpreter, after ``sidestick_env``):
   a command that writes a recording pays it on top.
 
@@ -30,7 +32,7 @@ import numpy as np
 import controllers
 import sidestick_env  # noqa: F401  (registers Sidestick-v0)
 from sidestick_env import RerunRecorder, run_episode
-from sidestick_env.experiments.recording import record
+from sidestick_env.experiments.recording import RunRecording, record
 
 PREDICTORS = ("exact", "smith", "filtered_smith")
 
@@ -68,31 +70,41 @@ def bench_wrapper(scenario: str, repeats: int, flush_every: int, folder: Path) -
 
 
 def bench_record(scenarios: list[str], repeats: int, folder: Path) -> None:
-    sims, writes = [], []
-    for i in range(repeats + 1):   # the first round warms up (imports, model builds)
-        t0 = time.perf_counter()
+    def simulate_all(rrd: RunRecording | None = None) -> dict:
         runs = {}
         for scenario in scenarios:
             env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario)
             for p in PREDICTORS:
-                runs[(scenario, "lqr" if p == "exact" else f"lqr_{p}")] = run_episode(
-                    env, controllers.LQR(predictor=p), seed=0)
+                key = (scenario, "lqr" if p == "exact" else f"lqr_{p}")
+                runs[key] = run_episode(env, controllers.LQR(predictor=p), seed=0)
+                if rrd is not None:
+                    rrd.add(*key, runs[key])
+        return runs
+
+    sims, after, streamed = [], [], []
+    for i in range(repeats + 1):   # the first round warms up (imports, model builds)
+        t0 = time.perf_counter()
+        runs = simulate_all()
         t1 = time.perf_counter()
         record(folder / "runs.rrd", runs)
         t2 = time.perf_counter()
+        with RunRecording(folder / "streamed.rrd") as rrd:
+            simulate_all(rrd)
+        t3 = time.perf_counter()
         if i:
             sims.append(t1 - t0)
-            writes.append(t2 - t1)
-    sim, write = statistics.median(sims), statistics.median(writes)
-    share = statistics.median(w / s for w, s in zip(writes, sims))   # per round: same load
+            after.append(t2 - t1)
+            streamed.append(t3 - t2 - (t1 - t0))   # what streaming added to the simulation
     size = (folder / "runs.rrd").stat().st_size
-    print(f"record() of {len(runs)} runs ({' x '.join([str(len(scenarios)), '3 LQR'])}, "
-          f"{sum(len(t) for t in runs.values())} samples, file {size / 1e6:.2f} MB)")
-    print(f"  simulate (make + run)    {sim * 1e3:8.1f} ms")
-    print(f"  write the recording      {write * 1e3:8.1f} ms "
-          f"({write / len(runs) * 1e3:.1f} ms per run, all included)")
-    print(f"  share of the run time    {100 * share:8.1f} %   (goal < 20 %; median of the "
-          f"{len(sims)} rounds' shares)")
+    sim = statistics.median(sims)
+    print(f"Recording {len(runs)} runs ({len(scenarios)} scenarios x 3 LQR predictors, "
+          f"{sum(len(t) for t in runs.values())} samples, file {size / 1e6:.2f} MB); "
+          f"simulating them (make + run) {sim * 1e3:.1f} ms")
+    for label, added in (("record() once the runs are done", after),
+                         ("RunRecording.add() as each run finishes", streamed)):
+        share = statistics.median(a / s for a, s in zip(added, sims))   # per round: same load
+        print(f"  {label:42s} adds {statistics.median(added) * 1e3:6.1f} ms = "
+              f"{100 * share:5.1f} % of the run time (goal < 20 %)")
 
 
 def bench_import(repeats: int) -> None:

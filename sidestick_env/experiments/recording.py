@@ -17,21 +17,21 @@ A group is a view of the default blueprint (:data:`VIEWS`). Everything is on the
 timeline, a duration that rerun stores in integer ns (``round(t * 1e9)``). A group's whole
 series go in one ``send_columns`` (one entity per group, not per signal: each entity costs a
 rerun call and a chunk, and that, not the data, is most of the cost of writing). A controller
-keeps its colour and its name in every view (:func:`controller_color`). :func:`read`,
+keeps its colour and its name in every view (:func:`controller_color`). :func:`record` writes a
+set of runs, :class:`RunRecording` takes them as they finish. :func:`read`,
 :func:`run_signals` and :func:`read_blueprint` read a file back with rerun's ``RrdReader``.
 """
 
 from __future__ import annotations
 
 import colorsys
-import contextlib
 import functools
 import json
 import uuid
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator, Mapping, NamedTuple, Sequence
+from typing import Iterable, Mapping, NamedTuple, Sequence
 
 import numpy as np
 import rerun as rr
@@ -357,43 +357,74 @@ def close(rec: rr.RecordingStream) -> None:
     rec.disconnect()
 
 
-@contextlib.contextmanager
-def recording(path: str | Path, **kwargs) -> Iterator[rr.RecordingStream]:
-    """``with recording(path) as rec:`` a file stream (:func:`open_file`), closed on exit."""
-    rec = open_file(path, **kwargs)
-    try:
-        yield rec
-    finally:
-        close(rec)
+class RunRecording:
+    """One ``.rrd`` file that runs are added to as they finish (rerun encodes and writes in
+    the background meanwhile); :meth:`close` adds the figures and the default blueprint and
+    completes the file. The path is checked when this is made: make it before simulating.
+
+        with RunRecording("compare.rrd") as rrd:
+            for scenario, controller in plan:
+                rrd.add(scenario, controller, run_episode(...))
+    """
+
+    def __init__(self, path: str | Path, *, signals: Iterable[str] | None = DEFAULT_SIGNALS,
+                 name: str | None = None, recording_id: str | None = None):
+        self.path = check_writable(path, "recording")
+        self.signals = None if signals is None else tuple(signals)
+        self.name = name
+        self.runs: dict[str, list[Run]] = {}   # scenario -> its runs, in the order added
+        self._meta: dict[str, list[tuple[str, Mapping]]] = {}
+        self.rec: rr.RecordingStream | None = open_file(self.path, recording_id=recording_id)
+
+    def add(self, scenario: str, controller: str, traj: Trajectory) -> Run:
+        """Log one whole run under ``/{scenario}/{controller}``; in the scenario's 3D view its
+        stick stands 0.3 m along -y from the one added before."""
+        if self.rec is None:
+            raise ValueError(f"{self.path}: the recording is closed")
+        members = self.runs.setdefault(scenario, [])
+        if any(r.controller == controller for r in members):
+            raise ValueError(f"{scenario}/{controller} is already in {self.path}")
+        if not members:
+            self.rec.log(run_path(scenario), rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        run = log_trajectory(self.rec, scenario, controller, traj, signals=self.signals,
+                             offset=(0.0, -GIMBAL_SPACING * len(members), 0.0))
+        members.append(run)
+        self._meta.setdefault(scenario, []).append((controller, traj.meta))
+        return run
+
+    def close(self) -> Path:
+        """Figures, name and blueprint, then flush and disconnect: the file is complete."""
+        if self.rec is not None:
+            rec, self.rec = self.rec, None
+            for scenario, entries in self._meta.items():
+                log_about(rec, scenario, entries)
+            rec.send_recording_name(self.name or ", ".join(
+                r.path.lstrip("/") for members in self.runs.values() for r in members))
+            if self.runs:
+                rec.send_blueprint(blueprint(self.runs))
+            close(rec)
+        return self.path
+
+    def __enter__(self) -> "RunRecording":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def record(path: str | Path, runs: Mapping[tuple[str, str], Trajectory], *,
            signals: Iterable[str] | None = DEFAULT_SIGNALS, name: str | None = None,
            recording_id: str | None = None) -> Path:
     """Write one ``.rrd`` holding every run, keyed (scenario, controller), and the default
-    blueprint. In a scenario's 3D view its sticks stand 0.3 m apart along -y, in the order of
-    ``runs``. ``signals``: which trajectory signals (``None``: all; telemetry always)."""
-    path = check_writable(path, "recording")
+    blueprint (:class:`RunRecording`, runs added in the order of ``runs``). ``signals``:
+    which trajectory signals (``None``: all; telemetry always)."""
+    check_writable(path, "recording")
     if not runs:
         raise ValueError("record: no runs to write")
-    signals = None if signals is None else tuple(signals)
-    members: dict[str, list[Run]] = {}
-    for (scenario, controller), traj in runs.items():
-        members.setdefault(scenario, []).append(Run(
-            run_path(scenario, controller), controller,
-            tuple(s for s, _ in series_of(traj, signals))))
-    with recording(path, name=name or ", ".join(f"{s}/{c}" for s, c in runs),
-                   default_blueprint=blueprint(members), recording_id=recording_id) as rec:
-        for scenario in members:
-            rec.log(run_path(scenario), rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-            log_about(rec, scenario, [(c, t.meta) for (s, c), t in runs.items()
-                                      if s == scenario])
-        placed: dict[str, int] = {}
+    with RunRecording(path, signals=signals, name=name, recording_id=recording_id) as rrd:
         for (scenario, controller), traj in runs.items():
-            i = placed[scenario] = placed.get(scenario, -1) + 1
-            log_trajectory(rec, scenario, controller, traj, signals=signals,
-                           offset=(0.0, -GIMBAL_SPACING * i, 0.0))
-    return path
+            rrd.add(scenario, controller, traj)
+    return rrd.path
 
 
 # --- reading back ----------------------------------------------------------------------------
