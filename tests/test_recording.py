@@ -193,12 +193,27 @@ def test_bad_paths_fail_clearly_before_any_simulation(make_env, tmp_path, monkey
 
     with pytest.raises(FileNotFoundError, match="does not exist"):
         R.record(missing, {})
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        R.RunRecording(missing)   # made before the runs it will hold
     with pytest.raises(PermissionError, match="not writable"):
         R.record(unwritable, {})
     env = make_env()
     with pytest.raises(FileNotFoundError, match="does not exist"):
         RerunRecorder(env, missing)
     assert env.unwrapped._k == -1   # never reset, never stepped
+
+
+def test_runs_added_one_by_one_and_twice_refused(two_scenarios, tmp_path):
+    with R.RunRecording(tmp_path / "added.rrd") as rrd:
+        for (scenario, controller), traj in two_scenarios.items():
+            rrd.add(scenario, controller, traj)
+        with pytest.raises(ValueError, match="already in"):
+            rrd.add("disturbed", "lqr", traj)
+    with pytest.raises(ValueError, match="closed"):
+        rrd.add("disturbed", "other", traj)
+    data = R.read(rrd.path)
+    for (scenario, controller), traj in two_scenarios.items():
+        _assert_holds(data, R.run_path(scenario, controller), traj, R.DEFAULT_SIGNALS)
 
 
 def test_run_writes_a_recording(tmp_path, capsys):
