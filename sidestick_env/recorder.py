@@ -1,0 +1,196 @@
+"""``RerunRecorder``: a gymnasium wrapper that records episodes of ``Sidestick-v0`` to rerun.
+
+For RL users: wrap the env, step it as usual, and every (or every chosen) episode lands in a
+``.rrd`` file or in a viewer you started yourself, laid out as the ``sidestick`` command's
+recordings (:mod:`sidestick_env.experiments.recording`) with the episode as the run:
+``/{scenario}/{name}/episode_0003/...`` on the ``sim_time`` timeline.
+
+Sample k is the control period [t_k, t_k + T_s), as in a :class:`~sidestick_env.Trajectory`:
+the state and reference at t_k, the action, and what the plant did in the period. Steps are
+buffered (a few references per step) and sent with ``send_columns`` every ``flush_every``
+steps, at reset and at close.
+
+    env = RerunRecorder(gym.make("sidestick_env:Sidestick-v0"), "episodes.rrd")
+    ...                 # or, to a viewer you started (`rerun`): rr.init("my_agent");
+    env.close()         # rr.connect_grpc(); env = RerunRecorder(gym.make(...))
+"""
+
+from __future__ import annotations
+
+import operator
+from itertools import chain
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import gymnasium as gym
+import numpy as np
+import rerun as rr
+
+from .env import SidestickEnv
+from .episode import PER_ACTUATOR
+from .experiments import recording as rec_
+from .experiments.scene import gimbal
+from .plant import ACTUATORS, AXES
+
+# signal -> (source, key): info at t_k ("state"), info after the step ("step"), the
+# observation at t_k ("obs", index within an axis's 4 values), the action, the reward
+_SOURCES: dict[str, tuple[str, Any]] = {
+    "angle": ("state", "angle"), "rate": ("state", "rate"),
+    "reference": ("state", "reference"), "reference_rate": ("obs", 3),
+    "measured_angle": ("obs", 0), "demand": ("action", None),
+    "applied": ("step", "demand"), "delivered_torque": ("step", "delivered_torque"),
+    "load_torque": ("step", "load_torque"), "actuator_torque": ("step", "actuator_torque"),
+    "i_q": ("step", "i_q"), "temperature": ("step", "temperature"), "reward": ("reward", None),
+}
+
+
+def _rows(items: list, key: Any, width: int) -> np.ndarray:
+    """(N, width) floats from ``item[key]`` (a sequence of ``width`` floats) of each item
+    (``np.fromiter``: about twice as fast as ``np.array`` on a list of tuples)."""
+    flat = chain.from_iterable(map(operator.itemgetter(key), items))
+    return np.fromiter(flat, np.float64, len(items) * width).reshape(len(items), width)
+
+
+class RerunRecorder(gym.Wrapper):
+    """Record episodes of ``Sidestick-v0`` step by step to rerun.
+
+    Exactly one destination: ``path`` (a new ``.rrd`` file, checked now, complete at
+    :meth:`close`), ``recording`` (an ``rr.RecordingStream`` you made, e.g. connected to your
+    viewer), or neither (rerun's current recording, as set by ``rr.init``). ``name`` stands
+    for the agent (colour and legend, as a controller's); ``episode_trigger(i)`` picks the
+    episodes to record (default all); ``signals`` as in
+    :func:`~sidestick_env.experiments.recording.record` (``None``: all 13). ``blueprint``:
+    send the default layout, showing one episode: to a file once, at :meth:`close`, for the
+    last recorded episode; to a stream (a viewer) at each recorded episode, for that one.
+    """
+
+    def __init__(self, env: gym.Env, path: str | Path | None = None,
+                 recording: rr.RecordingStream | None = None, *, name: str = "agent",
+                 flush_every: int = 1000, episode_trigger: Callable[[int], bool] | None = None,
+                 signals: Iterable[str] | None = rec_.DEFAULT_SIGNALS, blueprint: bool = True):
+        super().__init__(env)
+        if not isinstance(env.unwrapped, SidestickEnv):
+            raise TypeError(f"RerunRecorder records Sidestick-v0, not {env.unwrapped!r}")
+        if path is not None and recording is not None:
+            raise ValueError("RerunRecorder: give a path or a recording, not both")
+        if int(flush_every) < 1:
+            raise ValueError(f"flush_every = {flush_every}: must be >= 1 step")
+        names = list(_SOURCES) if signals is None else list(signals)
+        unknown = [s for s in names if s not in _SOURCES]
+        if unknown:
+            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(_SOURCES)}")
+        self._owned = path is not None
+        if path is not None:
+            self.recording = rec_.open_file(path, name=f"{name} on Sidestick-v0")
+        elif recording is not None:
+            self.recording = recording
+        else:
+            self.recording = rr.get_data_recording()
+            if self.recording is None:
+                raise ValueError("RerunRecorder: no path, no recording and no current rerun "
+                                 "recording (call rr.init(...) first, or pass one)")
+        self.name = name
+        self.flush_every = int(flush_every)
+        self.episode_trigger = episode_trigger or (lambda i: True)
+        self.signals = names
+        self.blueprint = blueprint
+        self.episode = -1           # index of the current episode (counted at each reset)
+        self.recorded: list[str] = []   # entity paths of the recorded episodes
+        self._on = False
+        self._run: rec_.Run | None = None
+        self._last: dict[str, list[rec_.Run]] | None = None   # layout of the last episode
+        self._about = None   # the scenario whose figures were last logged
+        self._clear()
+
+    # --- gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._flush()
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.episode += 1
+        self._on = bool(self.episode_trigger(self.episode))
+        self._run = None
+        self._seed = seed
+        self._prev = (obs, 0.0, False, False, info)
+        return obs, info
+
+    def step(self, action):
+        out = self.env.step(action)   # (obs, reward, terminated, truncated, info)
+        if self._on:
+            # the step before (state at t_k), a copy of the action, the step's outcome
+            buf = self._buf
+            buf.append((self._prev, action.tolist() if type(action) is np.ndarray
+                        else list(action), out))
+            self._prev = out
+            if len(buf) >= self.flush_every:
+                self._flush()
+        return out
+
+    def close(self):
+        """Send what is buffered; a file given by ``path`` is complete when this returns."""
+        self._flush()
+        if self._owned:
+            if self.blueprint and self._last is not None:
+                self.recording.send_blueprint(rec_.blueprint(self._last))
+            rec_.close(self.recording)
+            self._owned = False
+        else:
+            self.recording.flush()
+        super().close()
+
+    # --- buffering -------------------------------------------------------------------------
+    def _clear(self) -> None:
+        self._buf: list[tuple] = []
+
+    def _flush(self) -> None:
+        if not self._buf:
+            return
+        base: SidestickEnv = self.env.unwrapped
+        if self._run is None:
+            self._start(base)
+        ax = [AXES.index(a) for a in base.axes]
+        states = [b[0][4] for b in self._buf]
+        steps = [b[2][4] for b in self._buf]
+        values = {}
+        for s in self._run.series:
+            source, key = _SOURCES[s.name]
+            if source == "state" or source == "step":
+                width = len(ACTUATORS) if s.columns == ACTUATORS else len(AXES)
+                rows = _rows(states if source == "state" else steps, key, width)
+                v = rows if s.columns == ACTUATORS else rows[:, ax]
+            elif source == "obs":
+                v = _rows([b[0] for b in self._buf], 0, 4 * len(ax))[:, key::4]
+            elif source == "action":
+                v = _rows(self._buf, 1, len(ax))
+            else:
+                v = np.fromiter((b[2][1] for b in self._buf), np.float64, len(self._buf))
+            values[s] = v
+        time = np.fromiter(map(operator.itemgetter("time"), states), np.float64, len(states))
+        angles = _rows(states, "angle", len(AXES))
+        rec_.send(self.recording, self._run, self._stick, time, values, angles)
+        self._clear()
+
+    def _start(self, base: SidestickEnv) -> None:
+        """Static data of a newly recorded episode, and its layout."""
+        scenario = base.realized_scenario
+        axes = tuple(base.axes)
+        series = tuple(rec_.Series(n, ACTUATORS if n in PER_ACTUATOR
+                                   else ("",) if n == "reward" else axes)
+                       for n in self.signals)
+        path = rec_.run_path(scenario.name, self.name, f"episode_{self.episode:04d}")
+        self._run = rec_.Run(path, self.name, series)
+        rec = self.recording
+        first = not self.recorded
+        self.recorded.append(path)
+        self._last = {scenario.name: [self._run]}
+        if first:
+            rec.log(rec_.run_path(scenario.name), rr.ViewCoordinates.RIGHT_HAND_Z_UP,
+                    static=True)
+        self._stick = gimbal(scenario.plant, base.mjcf)
+        rec_.log_static(rec, self._run, self._stick)
+        if scenario != self._about:   # the figures change with the draw of `random`
+            self._about = scenario
+            rec_.log_about(rec, scenario.name, [(f"{self.name}, from episode {self.episode}", {
+                "policy": self.name, "seed": self._seed, "policy_params": {},
+                "scenario_figures": scenario.summary(), "assumptions": base.assumptions()})])
+        if self.blueprint and not self._owned:
+            rec.send_blueprint(rec_.blueprint(self._last))
