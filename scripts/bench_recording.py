@@ -12,8 +12,11 @@
   The real ``sidestick compare`` also computes metrics and tables: there the share is smaller.
 * Importing rerun-sdk, once per process (in a fresh interpreter, after ``sidestick_env``):
   a command that writes a recording pays it on top.
+* With ``--compare``: the whole default ``sidestick compare`` command, in fresh processes,
+  without and with ``--rrd`` (alternating, median of the repeats): what ``--rrd`` adds to its
+  run time (goal < 20 %).
 
-    python scripts/bench_recording.py [--repeats 7] [--scenarios nominal_step disturbed]
+    python scripts/bench_recording.py [--repeats 7] [--scenarios nominal_step disturbed] [--compare]
 """
 
 from __future__ import annotations
@@ -116,16 +119,35 @@ def bench_import(repeats: int) -> None:
           f"{statistics.median(times) * 1e3:.0f} ms")
 
 
+def bench_compare(repeats: int, folder: Path) -> None:
+    exe = Path(sys.executable).with_name("sidestick")
+    base = [str(exe), "compare", "--out", str(folder / "cmp")]
+    plain, recorded = [], []
+    for _ in range(repeats):
+        for times, extra in ((plain, []), (recorded, ["--rrd", str(folder / "cmp.rrd")])):
+            t0 = time.perf_counter()
+            subprocess.run(base + extra, check=True, capture_output=True)
+            times.append(time.perf_counter() - t0)
+    a, b = statistics.median(plain), statistics.median(recorded)
+    print(f"sidestick compare (defaults), whole command in a fresh process, median of {repeats}:")
+    print(f"  without --rrd {a:6.2f} s, with --rrd {b:6.2f} s: adds {b - a:5.2f} s = "
+          f"{100 * (b - a) / a:.1f} % (goal < 20 %)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--scenario", default="nominal_step", help="for the wrapper")
     ap.add_argument("--scenarios", nargs="+", default=["nominal_step", "disturbed"])
     ap.add_argument("--flush-every", type=int, default=1000)
+    ap.add_argument("--compare", action="store_true",
+                    help="also time the whole sidestick compare command with and without --rrd")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         bench_wrapper(args.scenario, args.repeats, args.flush_every, Path(folder))
         bench_record(args.scenarios, args.repeats, Path(folder))
+        if args.compare:
+            bench_compare(max(3, args.repeats // 2), Path(folder))
     bench_import(3)
 
 

@@ -30,7 +30,7 @@ def _check_writable(path: Path, what: str) -> None:
     try:
         check_writable(path, what)
     except OSError as exc:
-        raise SystemExit(f"sidestick: error: {exc}") from None
+        raise ValueError(str(exc)) from None  # main() prints it and exits with status 2
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
@@ -92,6 +92,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .experiments import compare, plots
     from .experiments.report import assumptions_table, metrics_table, table
 
+    if args.rrd:
+        _check_writable(Path(args.rrd), "--rrd")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_writable(out / "metrics.json", "--out")
@@ -126,6 +128,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
     print(assumptions_table(first.meta["assumptions"]))
     written = [compare.save(comp, out, found, offsets)] + plots.write_figures(comp, out)
+    if args.rrd:
+        from .experiments.recording import record
+
+        record(args.rrd, comp.runs, name="sidestick compare")
+        written.append(Path(args.rrd))
     print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
     for path in written:
         print(f"  {path}")
@@ -164,6 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--no-offset", dest="offset", action="store_false",
                     help="skip the Smith predictor offset study")
     cp.add_argument("--seed", type=int, default=0)
+    cp.add_argument("--rrd", default=None, help="also write a rerun recording of every run here")
     cp.set_defaults(func=cmd_compare)
 
     add_commands(sub)

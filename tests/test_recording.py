@@ -175,21 +175,23 @@ def _unwritable_folder(tmp_path):
     pytest.skip("no folder here refuses a new file (root on a writable /sys)")
 
 
-def test_bad_paths_fail_clearly_before_any_simulation(make_env, tmp_path, monkeypatch):
+def test_bad_paths_fail_clearly_before_any_simulation(make_env, tmp_path, monkeypatch, capsys):
     import sidestick_env
+    from sidestick_env.experiments import compare
 
     def no_simulation(*args, **kwargs):
         raise AssertionError("simulated before checking the path")
 
     monkeypatch.setattr(sidestick_env, "run_episode", no_simulation)
+    monkeypatch.setattr(compare, "run", no_simulation)
     missing = tmp_path / "missing" / "run.rrd"
     unwritable = os.path.join(_unwritable_folder(tmp_path), "run.rrd")
-    with pytest.raises(SystemExit, match="does not exist"):
-        main(["run", "--rrd", str(missing)])
-    with pytest.raises(SystemExit, match="not writable"):
-        main(["run", "--rrd", unwritable])
-    with pytest.raises(SystemExit, match="is a folder"):
-        main(["run", "--rrd", str(tmp_path)])
+    for args, message in ((["--rrd", str(missing)], "does not exist"),
+                          (["--rrd", unwritable], "not writable"),
+                          (["--rrd", str(tmp_path)], "is a folder")):
+        for command in (["run"], ["compare", "--out", str(tmp_path / "out")]):
+            assert main(command + args) == 2
+            assert message in capsys.readouterr().err
 
     with pytest.raises(FileNotFoundError, match="does not exist"):
         R.record(missing, {})
