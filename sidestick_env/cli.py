@@ -74,10 +74,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     print("Figures that shaped these results (source: paper, design notes, or assumed):")
     print(assumptions_table(traj.meta["assumptions"]))
     if args.json:
-        payload = traj.to_dict() | {"metrics": results}
-        from .episode import _jsonable
+        from .jsonfile import write
 
-        Path(args.json).write_text(json.dumps(payload, default=_jsonable))
+        write(args.json, traj.to_dict() | {"metrics": results})
         print(f"\nwrote {args.json}")
     if args.rrd:
         from .experiments.recording import record

@@ -7,14 +7,15 @@ the period (delayed demand, delivered torque, currents, temperatures, load).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from .policy import PerAxis, telemetry
+from . import jsonfile
+from .plant import AXES
+from .policy import PerAxis
 
 UNITS = {"time": "s", "angle": "rad", "rate": "rad/s", "reference": "rad",
          "reference_rate": "rad/s", "measured_angle": "rad", "demand": "N m", "applied": "N m",
@@ -61,23 +62,11 @@ class Trajectory:
                    meta=data.get("meta", {}))
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), default=_jsonable))
-        return path
+        return jsonfile.write(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
-        return cls.from_dict(json.loads(Path(path).read_text()))
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return obj.item()
-    if isinstance(obj, tuple):
-        return list(obj)
-    return str(obj)
+        return cls.from_dict(jsonfile.read(path, "trajectory"))
 
 
 def run_episode(env, policy, seed: int | None = None,
@@ -128,7 +117,7 @@ def _trajectory(base, policy, seed, snaps, demand, observed, rewards, tel, info)
     for name, width in base.SNAPSHOT:
         cols[name] = snaps[:, at:at + width]
         at += width
-    ax = [("pitch", "roll").index(a) for a in base.axes]
+    ax = [AXES.index(a) for a in base.axes]
     signals = {}
     for name, block in cols.items():
         rows = block[:n] if name in STATE or name == "time" else block[1:n + 1]

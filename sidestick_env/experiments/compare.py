@@ -272,10 +272,9 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
     """metrics.json: metrics per scenario and controller, the figures that shaped them, the
     dead-time bounds, the claims and (if run) the sweep and the Smith offset study."""
     import dataclasses
-    import json
     from pathlib import Path
 
-    from ..episode import _jsonable
+    from .. import jsonfile
 
     first = next(iter(comp.runs.values()))
     payload = {
@@ -298,6 +297,4 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
                           "reached_fraction_of_peak": REACHED,
                           "settle_band": metrics.SETTLE_BAND},
     }
-    path = Path(out) / "metrics.json"
-    path.write_text(json.dumps(payload, indent=1, default=_jsonable) + "\n")
-    return path
+    return jsonfile.write(Path(out) / "metrics.json", payload, indent=1)

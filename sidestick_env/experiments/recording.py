@@ -38,7 +38,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import Chunk
 
-from ..episode import PER_ACTUATOR, UNITS, Trajectory, _jsonable
+from ..episode import PER_ACTUATOR, UNITS, Trajectory
+from ..jsonfile import jsonable
 from ..paths import check_writable
 from ..plant import ACTUATORS, AXES, PlantChanges
 from .report import assumptions_table
@@ -246,7 +247,7 @@ def log_about(rec: rr.RecordingStream, scenario: str,
         figures = {k: meta.get(k) for k in ("policy", "seed", "policy_params")}
         figures["plant"] = meta.get("scenario_figures", {}).get("plant")
         lines += [f"## {controller}", "", "```json",
-                  json.dumps(figures, indent=1, default=_jsonable), "```", ""]
+                  json.dumps(figures, indent=1, default=jsonable), "```", ""]
         table = assumptions_table(meta.get("assumptions", []))
         if table not in tables:
             tables.append(table)
