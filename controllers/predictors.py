@@ -56,9 +56,8 @@ class ExactPredictor:
         self.gdh = gdh.ravel().tolist()
         self.u = _Ring(dm.d)
         self.z0 = self.z1 = 0.0
-        zsum = sum((np.linalg.matrix_power(dm.G, j) @ dm.H for j in range(dm.d)),
-                   np.zeros((2, 1)))
-        self._z_of = lambda w: (float(zsum[0, 0] * w), float(zsum[1, 0] * w))
+        self._zsum = sum((np.linalg.matrix_power(dm.G, j) @ dm.H for j in range(dm.d)),
+                         np.zeros((2, 1))).ravel().tolist()
 
     def predict(self, theta: float, omega: float) -> tuple[float, float]:
         g = self.gd
@@ -67,7 +66,7 @@ class ExactPredictor:
     def bias_at_rest(self, w: float) -> tuple[float, float]:
         """x_hat(k+d) - x(k) with the plant at rest holding a constant load w (input u = w):
         the model's response to w over the delay, sum_j G^{j-1} H w."""
-        return self._z_of(w)
+        return self._zsum[0] * w, self._zsum[1] * w
 
     def push(self, u: float) -> None:
         old = self.u.shift(u)

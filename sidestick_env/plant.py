@@ -24,12 +24,12 @@ from .params import Drive, Timing, check_range
 
 AXES = ("pitch", "roll")
 ACTUATORS = ("pitch_a", "pitch_b", "roll_a", "roll_b")  # two in parallel per axis
+_MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
 
 
 def axis_torque_limit(torque_map: TorqueMap) -> float:
     """Torque limit of one axis, N m: its two actuators at rated current."""
     return 2 * torque_map.kt_nominal * torque_map.rated_current
-_MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
 
 
 @dataclass(frozen=True)

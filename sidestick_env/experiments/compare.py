@@ -51,11 +51,6 @@ def progress_printer(stream=sys.stderr) -> Callable[[int, int, str], None]:
     return show
 
 
-def episode(scenario: str, controller: str, seed: int = 0, **env_options) -> Trajectory:
-    env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, **env_options)
-    return run_episode(env, controllers.make(controller), seed=seed)
-
-
 def run(scenarios: Sequence[str] = DEFAULT_SCENARIOS,
         names: Sequence[str] = DEFAULT_CONTROLLERS, sweep: int = 0, seed: int = 0,
         progress: Callable[[int, int, str], None] | None = None) -> Comparison:
@@ -70,18 +65,19 @@ def run(scenarios: Sequence[str] = DEFAULT_SCENARIOS,
     comp = Comparison(list(scenarios), list(names))
     jobs = [(s, c) for s in scenarios for c in names]
     total = len(jobs) + sweep * len(names)
+    envs = {s: gym.make("sidestick_env:Sidestick-v0", scenario=s) for s in scenarios}
     for i, (s, c) in enumerate(jobs, 1):
         if progress:
             progress(i, total, f"{s} / {c}")
-        traj = episode(s, c, seed)
+        traj = run_episode(envs[s], controllers.make(c), seed=seed)
         comp.runs[(s, c)] = traj
         comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
     if sweep:
         comp.sweep = {}
         done = len(jobs)
+        env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
         for c in names:
             rms, rms_d = [], []
-            env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
             policy = controllers.make(c)
             for k in range(sweep):
                 done += 1
