@@ -1,8 +1,11 @@
-"""Controllers for ``Sidestick-v0``, as policies (see :mod:`sidestick_env.policy`).
+"""Controllers for ``Sidestick-v0``, as policies (:class:`sidestick_env.base.policy.Policy`).
 
-Each is reset with the nominal :class:`~sidestick_env.model.PlantModel` of its axis and maps
-``(theta, omega, theta_ref, omega_ref)`` to a torque demand in N m. They know nothing of MuJoCo.
-:func:`make` builds one by name: ``make("lqr", predictor="smith")``.
+Each is reset with the nominal :class:`~sidestick_env.base.linear.PlantModel` of its axis and
+maps the observation of that axis (measured angle and rate, reference angle and rate) to a
+torque demand in N m. :func:`make` builds one by name: ``make("lqr", predictor="smith")``.
+
+May import: ``sidestick_env.base`` only (numpy, scipy; python-control when a gain is designed):
+they know nothing of MuJoCo or gymnasium, and ``import controllers`` loads neither.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from typing import Any, Callable
 
 from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
-from .lqr import LQR, dlqr_gain
+from .lqr import LQR
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
 # name -> (class, constructor options, one-line description)
@@ -43,5 +46,5 @@ def make(name: str, **options: Any):
 
 
 __all__ = ["LQR", "CamachoSMC", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
-           "dlqr_gain", "PREDICTORS", "ExactPredictor", "SmithPredictor",
+           "PREDICTORS", "ExactPredictor", "SmithPredictor",
            "FilteredSmithPredictor"]

@@ -31,9 +31,10 @@ import math
 
 import numpy as np
 
-from sidestick_env.model import PlantModel
+from sidestick_env.base.linear import PlantModel
+from sidestick_env.base.signals import Signal
 
-from .lqr import DEFAULT_Q, DEFAULT_R, LQR
+from .lqr import DEFAULT_Q, DEFAULT_R, LQR, PREDICTED
 from .predictors import make_predictor
 
 
@@ -101,6 +102,18 @@ class AdaptiveOptimalSMC(LQR):
     """The paper's adaptive optimal SMC; see the module docstring for every equation."""
 
     name = "aosmc"
+    telemetry_signals = PREDICTED + (
+        Signal("sigma", "N m", description="sliding surface sigma (eq. 24, corrected)",
+               group="sliding_surface", line=2.0),
+        Signal("rho", "", description="adaptive gain rho (eq. 31)", group="sliding_surface",
+               role="dark", line=1.0),
+        Signal("u_eq", "N m", description="equivalent control (the LQR law)", group="torque",
+               role="dark", line=1.0, shown=False),
+        Signal("u_switch", "N m", description="switching part (eq. 29)", group="torque",
+               role="light", line=1.0),
+        Signal("reaching_ok", "", description="1 while the reaching condition eq. 35 holds",
+               group="sliding_surface", role="light", line=1.0, shown=False),
+    )
 
     def __init__(self, q: tuple[float, float] = DEFAULT_Q, r: float = DEFAULT_R,
                  predictor: str = "filtered_smith", rho_source: str = "estimate",

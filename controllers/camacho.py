@@ -22,13 +22,26 @@ import math
 
 import numpy as np
 
-from sidestick_env.model import PlantModel
+from sidestick_env.base.linear import PlantModel
+from sidestick_env.base.policy import Policy
+from sidestick_env.base.signals import Signal
 
+from .lqr import PREDICTED
 from .predictors import PREDICTORS, make_predictor
 
 
-class CamachoSMC:
+class CamachoSMC(Policy):
+    """Camacho's SMC; see the module docstring for the law and its tuning rules."""
+
     name = "camacho"
+    telemetry_signals = PREDICTED + (
+        Signal("sigma", "rad/s", description="sliding surface S", group="sliding_surface",
+               line=2.0),
+        Signal("u_eq", "N m", description="continuous part U_C", group="torque", role="dark",
+               line=1.0, shown=False),
+        Signal("u_switch", "N m", description="switching part K_D S / (|S| + delta)",
+               group="torque", role="light", line=1.0),
+    )
 
     def __init__(self, variant: str = "integrating", predictor: str = "smith"):
         if variant not in ("integrating", "fopdt"):

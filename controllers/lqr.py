@@ -1,16 +1,18 @@
 """Discrete LQR on the nominal model, with a delay-ahead predictor (paper eq. 21-23, DESIGN §5).
 
 ``u(k) = -K (x_hat(k+d) - x_ref(k))``, K from the standard discrete algebraic Riccati equation
-``P = G'PG - G'PH (R + H'PH)^{-1} H'PG + Q``, ``K = (R + H'PH)^{-1} H'PG``. The paper's eq. 23
-carries a factor 2 (a typo: twice the optimal gain); ``literal_gain=True`` applies it.
+``P = G'PG - G'PH (R + H'PH)^{-1} H'PG + Q``, ``K = (R + H'PH)^{-1} H'PG`` (python-control's
+``dlqr``). The paper's eq. 23 carries a factor 2 (a typo: twice the optimal gain);
+``literal_gain=True`` applies it.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
-from sidestick_env.model import PlantModel
+from sidestick_env.base.linear import PlantModel
+from sidestick_env.base.policy import Policy
+from sidestick_env.base.signals import Signal
 
 from .predictors import PREDICTORS, make_predictor
 
@@ -20,17 +22,21 @@ DEFAULT_Q = (400.0, 1.0)   # weights on angle error (1/rad^2) and rate error (s^
 DEFAULT_R = 1.0            # weight on torque (1/(N m)^2)
 
 
-def dlqr_gain(G: np.ndarray, H: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(K, P) of the standard DARE."""
-    P = scipy.linalg.solve_discrete_are(G, H, Q, R)
-    K = np.linalg.solve(R + H.T @ P @ H, H.T @ P @ G)
-    return K, P
+PREDICTED = (
+    Signal("theta_pred", "rad", description="predicted angle x_hat_1(k+d)", group="position",
+           role="dark", line=1.0),
+    Signal("omega_pred", "rad/s", description="predicted rate x_hat_2(k+d)", group="rate",
+           role="dark", line=1.0),
+    Signal("u", "N m", description="the law's output before the axis limit", group="torque",
+           role="light", line=1.0, shown=False),
+)
 
 
-class LQR:
+class LQR(Policy):
     """Discrete LQR with a delay-ahead predictor (``exact``, ``smith`` or ``filtered_smith``)."""
 
     name = "lqr"
+    telemetry_signals = PREDICTED
 
     def __init__(self, q: tuple[float, float] = DEFAULT_Q, r: float = DEFAULT_R,
                  predictor: str = "exact", literal_gain: bool = False):
@@ -48,8 +54,11 @@ class LQR:
                 "K": None if self.K is None else self.K.ravel().tolist()}
 
     def gain(self, model: PlantModel) -> np.ndarray:
+        """The DARE gain K (1 x 2) on the ZOH model (twice it with ``literal_gain``)."""
+        import control   # ~1.5 s to import: only at the first design
+
         dm = model.discrete()
-        K, _ = dlqr_gain(dm.G, dm.H, np.diag(self.q), np.array([[self.r]]))
+        K, _, _ = control.dlqr(dm.G, dm.H, np.diag(self.q), np.array([[self.r]]))
         return 2 * K if self.literal_gain else K
 
     def reset(self, model: PlantModel) -> None:

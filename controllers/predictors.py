@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from sidestick_env.model import PlantModel, zoh
+from sidestick_env.base.linear import PlantModel, zoh
 
 
 class _Ring:

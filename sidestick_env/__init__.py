@@ -1,42 +1,62 @@
 """sidestick_env: a physics-simulation haptic environment of an aircraft active sidestick.
 
-Layers: magnetics (geometry -> torque map) -> actuator (PMSM) -> plant (MuJoCo + actuators +
-delay) -> scenarios -> env (gymnasium) -> controllers (policies, a separate package) ->
-experiments (runs, metrics, plots, recordings, the ``sidestick`` command).
+Layers, each importing only those below it (README, "How it is built"): base -> magnetics ->
+actuator -> plant -> scenarios -> sim -> env -> controllers (a separate package that imports
+only base) -> experiments (episodes, metrics, comparison, plots, recordings) -> cli.
 
-Importing the package registers ``Sidestick-v0`` with gymnasium.
+Importing the package is light (no MuJoCo, no gymnasium): the names below load on first use,
+and ``Sidestick-v0`` is registered with gymnasium as soon as gymnasium is imported, before or
+after this package.
 """
 
+from __future__ import annotations
+
+import importlib
 import os
 import sys
+
+import wrapt
+
+from .base.version import __version__
 
 # Headless rendering by default (must be set before mujoco is imported).
 if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
         and not os.environ.get("WAYLAND_DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium  # noqa: E402
 
-__version__ = "0.1.0"
+def _register(gymnasium) -> None:
+    if "Sidestick-v0" not in gymnasium.registry:
+        # The env enforces reset-before-step itself and passes gymnasium's check_env (tests), so
+        # make() need not wrap it in OrderEnforcing and PassiveEnvChecker at every step.
+        gymnasium.register(id="Sidestick-v0", entry_point="sidestick_env.env:SidestickEnv",
+                           order_enforce=False, disable_env_checker=True)
 
-from .env import SidestickEnv  # noqa: E402
-from .episode import Trajectory, run_episode  # noqa: E402
-from .model import PlantModel  # noqa: E402
-from .scenarios import SCENARIOS, Scenario, get_scenario  # noqa: E402
 
-if "Sidestick-v0" not in gymnasium.registry:
-    # The env enforces reset-before-step itself and passes gymnasium's check_env (tests), so
-    # make() need not wrap it in OrderEnforcing and PassiveEnvChecker at every step.
-    gymnasium.register(id="Sidestick-v0", entry_point="sidestick_env.env:SidestickEnv",
-                       order_enforce=False, disable_env_checker=True)
+wrapt.register_post_import_hook(_register, "gymnasium")
 
-__all__ = ["SidestickEnv", "Trajectory", "run_episode", "PlantModel", "SCENARIOS", "Scenario",
-           "get_scenario", "RerunRecorder", "__version__"]
+# name -> module that defines it, imported on first access
+_LAZY = {
+    "SidestickEnv": "sidestick_env.env",
+    "Simulation": "sidestick_env.sim",
+    "Trajectory": "sidestick_env.experiments.episode",
+    "run_episode": "sidestick_env.experiments.episode",
+    "RerunRecorder": "sidestick_env.experiments.recorder",
+    "PlantModel": "sidestick_env.base.linear",
+    "Policy": "sidestick_env.base.policy",
+    "SIGNALS": "sidestick_env.base.signals",
+    "SCENARIOS": "sidestick_env.scenarios",
+    "Scenario": "sidestick_env.scenarios",
+    "get_scenario": "sidestick_env.scenarios",
+}
+__all__ = [*_LAZY, "__version__"]
 
 
 def __getattr__(name: str):
-    # RerunRecorder imports rerun (~0.6 s): only when asked for
-    if name == "RerunRecorder":
-        from .recorder import RerunRecorder
-        return RerunRecorder
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'sidestick_env' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

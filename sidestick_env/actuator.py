@@ -12,7 +12,9 @@ hot loop: see DESIGN §8). Within the period:
 * the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``.
 
 Resistance, heat capacity, pole pairs and rated current come from the design recorded in the
-torque map; the drive figures from :class:`~sidestick_env.params.Drive`.
+torque map; the drive figures from :class:`~sidestick_env.base.params.Drive`.
+
+May import: base, magnetics.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import math
 
 from .magnetics.design import ActuatorDesign
 from .magnetics.torque_map import TorqueMap
-from .params import Drive
+from .base.params import Drive
 
 
 class PMSM:

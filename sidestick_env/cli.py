@@ -25,7 +25,7 @@ def _options(pairs: Sequence[str]) -> dict[str, Any]:
 
 def _check_writable(path: Path, what: str) -> None:
     """Fail before any simulation runs if ``path`` cannot be written."""
-    from .paths import check_writable
+    from .base.files import check_writable
 
     try:
         check_writable(path, what)
@@ -36,7 +36,7 @@ def _check_writable(path: Path, what: str) -> None:
 def cmd_scenarios(args: argparse.Namespace) -> int:
     from sidestick_env.scenarios import SCENARIOS
 
-    from .experiments.report import table
+    from .base.tables import table
 
     print(table(["scenario", "duration s", "axes", "source", "description"],
                 [[s.name, f"{s.duration:g}", ",".join(s.axes), s.source, s.description]
@@ -49,9 +49,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     import controllers
 
-    from . import run_episode
+    from .base.tables import assumptions_table
     from .experiments import metrics
-    from .experiments.report import assumptions_table, metrics_table
+    from .experiments.episode import run_episode
     from .scenarios import get_scenario
 
     scenario = get_scenario(args.scenario)
@@ -65,16 +65,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         _check_writable(Path(args.rrd), "--rrd")
     env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, delay=args.delay)
     traj = run_episode(env, policy, seed=args.seed)
-    results = {axis: metrics.compute(traj, axis) for axis in traj.meta["axes"]}
+    results = {axis: metrics.compute(traj, axis) for axis in traj.axes}
     print(f"scenario {scenario.name}: {scenario.description}")
     print(f"controller {args.controller}: {json.dumps(traj.meta['policy_params'])}")
     print()
-    print(metrics_table({f"{args.controller} ({axis})": m for axis, m in results.items()}))
+    print(metrics.metrics_table({f"{args.controller} ({axis})": m
+                                 for axis, m in results.items()}))
     print()
     print("Figures that shaped these results (source: paper, design notes, or assumed):")
     print(assumptions_table(traj.meta["assumptions"]))
     if args.json:
-        from .jsonfile import write
+        from .base.files import write
 
         write(args.json, traj.to_dict() | {"metrics": results})
         print(f"\nwrote {args.json}")
@@ -88,8 +89,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .base.tables import assumptions_table, table
     from .experiments import compare, plots
-    from .experiments.report import assumptions_table, metrics_table, table
+    from .experiments.metrics import metrics_table
 
     if args.rrd:
         _check_writable(Path(args.rrd), "--rrd")
@@ -102,7 +104,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     found = compare.claims(comp)
     offsets = compare.smith_offset() if args.offset else None
     for s in comp.scenarios:
-        print(f"\n== {s}: {compare.get_scenario(s).description}")
+        print(f"\n== {s}: {comp.runs[(s, comp.controllers[0])].scenario.description}")
         print(metrics_table(comp.metrics[s]))
     print("\n== The paper's claims (§4) against this simulation")
     print(table(["claim", "scenario", "paper", "ours", "verdict"],
@@ -139,6 +141,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .base.params import Timing
     from .magnetics.cli import add_commands
 
     ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
@@ -153,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--predictor", default=None, help="exact, smith or filtered_smith")
     rp.add_argument("--opt", action="append", default=[], metavar="KEY=VALUE",
                     help="controller option, e.g. --opt r=2.0 (repeatable)")
-    rp.add_argument("--delay", type=float, default=0.05, help="input delay t_d, s")
+    rp.add_argument("--delay", type=float, default=Timing.delay,
+                    help=f"input delay t_d, s (default {Timing.delay:g})")
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--json", default=None, help="write trajectory and metrics here")
     rp.add_argument("--rrd", default=None, help="write a rerun recording (.rrd) here")

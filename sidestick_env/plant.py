@@ -5,6 +5,8 @@ damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.Mj
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
 the axis limit (counted) -> transport delay t_d -> the two actuators of the axis share the
 demand equally -> MuJoCo integrates with the load torques applied.
+
+May import: base, magnetics, actuator, MuJoCo.
 """
 
 from __future__ import annotations
@@ -17,13 +19,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from . import paths
 from .actuator import PMSM
+from .base.assets import MJCF
+from .base.params import Drive, Timing, check_range
+from .base.units import ACTUATORS, AXES
 from .magnetics.torque_map import TorqueMap
-from .params import Drive, Timing, check_range
 
-AXES = ("pitch", "roll")
-ACTUATORS = ("pitch_a", "pitch_b", "roll_a", "roll_b")  # two in parallel per axis
 _MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
 
 
@@ -50,7 +51,7 @@ class PlantChanges:
             check_range("friction", self.friction, 0.0, 5.0, "N m")
 
 
-def load_spec(mjcf: str | Path = paths.MJCF) -> mujoco.MjSpec:
+def load_spec(mjcf: str | Path = MJCF) -> mujoco.MjSpec:
     """Parse the MJCF and check it has what the plant needs, with a clear error if not."""
     mjcf = Path(mjcf)
     if not mjcf.is_file():
@@ -69,7 +70,7 @@ def load_spec(mjcf: str | Path = paths.MJCF) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths.MJCF,
+def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = MJCF,
                 physics_dt: float | None = None, visual: bool = True) -> mujoco.MjModel:
     """Compile the MJCF with the changes applied through MjSpec.
 
@@ -105,7 +106,7 @@ def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths
 
 
 @functools.lru_cache(maxsize=8)
-def nominal_parameters(mjcf: str = str(paths.MJCF)) -> dict[str, tuple[float, float]]:
+def nominal_parameters(mjcf: str = str(MJCF)) -> dict[str, tuple[float, float]]:
     """(J, B) per axis of the nominal plant (MJCF as written, hands-off) at the centre."""
     return inertia_and_damping(build_model(PlantChanges(), mjcf, visual=False))
 
@@ -128,7 +129,7 @@ class Plant:
     """Gimbal, actuators and delay, advanced one control period per :meth:`step`."""
 
     def __init__(self, changes: PlantChanges, timing: Timing, torque_map: TorqueMap,
-                 drive: Drive, ideal_current_loop: bool = False, mjcf: str | Path = paths.MJCF):
+                 drive: Drive, ideal_current_loop: bool = False, mjcf: str | Path = MJCF):
         self.timing = timing
         self.changes = changes
         self.n_sub = timing.substeps

@@ -1,8 +1,12 @@
 """Scenarios: references, load torques, true-plant changes and sensor noise.
 
-Each scenario is a frozen dataclass in :data:`SCENARIOS`; every figure in it is printed next to
-the results it shaped. ``random`` draws its plant, load and noise from stated ranges with the
-environment's seed (Monte Carlo).
+Each scenario is a frozen dataclass; :data:`SCENARIOS` holds the named ones. A scenario travels
+by value: the realized one (for ``random``, the draw) goes with every trajectory and is what
+metrics, plots, recordings and files read, so a scenario built by hand works everywhere a named
+one does. Every figure in it is printed next to the results it shaped (:meth:`Scenario.to_dict`).
+``random`` draws its plant, load and noise from stated ranges with the environment's seed.
+
+May import: base, plant (for :class:`~.plant.PlantChanges`).
 """
 
 from __future__ import annotations
@@ -10,15 +14,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from .plant import AXES, PlantChanges
-from .params import check_range
-
-DEG = math.pi / 180.0
-TRAVEL = 15 * DEG
+from .base.params import check_range
+from .base.units import AXES, DEG, TRAVEL
+from .plant import PlantChanges
 
 
 @dataclass(frozen=True)
@@ -28,6 +30,7 @@ class Step:
     amplitude: float
     time: float = 0.0
     initial: float = 0.0
+    kind: ClassVar[str] = "step"
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = np.where(t >= self.time - 1e-12, self.initial + self.amplitude, self.initial)
@@ -49,6 +52,7 @@ class Sine:
 
     amplitude: float
     frequency: float
+    kind: ClassVar[str] = "sine"
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         w = 2 * math.pi * self.frequency
@@ -123,7 +127,8 @@ class Scenario:
         for axis, ref in self.references.items():
             if ref.peak > TRAVEL + 1e-9:
                 raise ValueError(f"scenario {self.name!r}: {axis} reference peak "
-                                 f"{ref.peak / DEG:.2f} deg exceeds the +-15 deg travel")
+                                 f"{ref.peak / DEG:.2f} deg exceeds the "
+                                 f"+-{TRAVEL / DEG:g} deg travel")
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -158,11 +163,49 @@ class Scenario:
             out[f"{axis}_load"] = load.sample(t) if load is not None else np.zeros_like(t)
         return out
 
-    def summary(self) -> dict:
-        """Every figure of the scenario, JSON-ready."""
-        return dataclasses.asdict(self) | {"axes": list(self.axes)}
+    def to_dict(self) -> dict[str, Any]:
+        """Every figure of the scenario, JSON-ready; :meth:`from_dict` reads it back."""
+        out = dataclasses.asdict(self)
+        out["references"] = {axis: {"kind": ref.kind, **dataclasses.asdict(ref)}
+                             for axis, ref in self.references.items()}
+        return out | {"axes": list(self.axes)}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Scenario":
+        """The scenario :meth:`to_dict` wrote, with errors that name what is wrong."""
+        def build(kind: type, fields: Any, what: str):
+            if not isinstance(fields, Mapping):
+                raise ValueError(f"scenario: {what} must be an object of fields")
+            try:
+                return kind(**fields)
+            except TypeError as exc:
+                raise ValueError(f"scenario: {what}: {exc}") from None
+
+        if not isinstance(data, Mapping):
+            raise ValueError("scenario: expected an object of scenario fields")
+        refs = {}
+        for axis, ref in dict(data.get("references") or {}).items():
+            ref = dict(ref)
+            kind = REFERENCES.get(ref.pop("kind", "step"))
+            if kind is None:
+                raise ValueError(f"scenario: references.{axis}.kind must be one of "
+                                 f"{', '.join(REFERENCES)}")
+            refs[axis] = build(kind, ref, f"references.{axis}")
+        fields = {k: v for k, v in data.items() if k not in ("axes", "references")}
+        fields["references"] = refs
+        fields["loads"] = {axis: build(LoadStep, v, f"loads.{axis}")
+                           for axis, v in dict(fields.get("loads") or {}).items()}
+        for key, kind in (("plant", PlantChanges), ("noise", Noise)):
+            if key in fields:
+                fields[key] = build(kind, fields[key], key)
+        if fields.get("randomize") is not None:
+            fields["randomize"] = build(RandomRanges, {k: tuple(v) for k, v in
+                                                       dict(fields["randomize"]).items()},
+                                        "randomize")
+        return build(cls, fields, "fields")
 
 
+REFERENCES = {kind.kind: kind for kind in (Step, Sine)}
 PAPER_STEP = 0.261  # rad, the paper's 15 deg step
 DISTURBANCE = 0.5   # N m load step of `disturbed` (assumed; the paper gives no magnitude)
 SMALL_LOAD = 0.05   # N m constant load of `constant_load`: small enough that t_d w / B stays

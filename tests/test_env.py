@@ -29,19 +29,53 @@ def test_same_seed_gives_bit_identical_trajectories(make_env):
     c = run_episode(make_env("random"), controllers.LQR(), seed=12)
     for name in a.signals:
         assert np.array_equal(a[name], b[name]), name
-    assert a.meta["scenario_figures"] == b.meta["scenario_figures"]
-    assert a.meta["scenario_figures"]["plant"] != c.meta["scenario_figures"]["plant"]
+    assert a.scenario == b.scenario
+    assert a.scenario.plant != c.scenario.plant      # each seed its own draw
     assert not np.array_equal(a["measured_angle"], a["angle"])  # the noise is there
 
 
+def kinetic_energy(model, qpos, qvel):
+    """0.5 w' M(q) w of the gimbal at one state, from MuJoCo's mass matrix."""
+    import mujoco
+
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(model, data)
+    mass = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass)
+    return 0.5 * qvel @ mass @ qvel
+
+
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
-def test_every_scenario_runs_under_lqr(make_env, name):
-    traj = run_episode(make_env(name), controllers.LQR(), seed=0)
-    n = round(SCENARIOS[name].duration / 1e-3)
-    assert len(traj) == n
-    assert np.all(np.isfinite(traj["angle"]))
-    for axis in traj.meta["axes"]:
-        metrics.compute(traj, axis)
+def test_every_scenario_balances_its_energy(make_env, name):
+    """The work of the recorded torques (delivered minus load) less the viscous loss equals the
+    change of MuJoCo's kinetic energy: what is recorded is what moved the stick. (The stops'
+    constraint forces do work that is not recorded: for ``random``, a draw that stays off
+    them; LQR leaves most large random loads on a stop.)"""
+    env = make_env(name)
+    traj = run_episode(env, controllers.LQR(), seed=3 if name == "random" else 0)
+    assert len(traj) == round(SCENARIOS[name].duration / 1e-3)
+    assert np.max(np.abs(traj["angle"])) < np.deg2rad(17.9)   # off the +-18 deg stops
+    plant = env.unwrapped.plant
+    model = plant.model
+    dofs = [model.joint(a).dofadr[0] for a in traj.axes]
+    b = model.dof_damping[dofs]
+    rate = traj["rate"]
+    # trapezoid over each period: the torque is held, the rate moves
+    rate_next = np.vstack([rate[1:], [list(plant.rates[i] for i in
+                                           [("pitch", "roll").index(a) for a in traj.axes])]])
+    mean_rate = 0.5 * (rate + rate_next)
+    power = (traj["delivered_torque"] - traj["load_torque"]) * mean_rate \
+        - b * 0.5 * (rate ** 2 + rate_next ** 2)
+    work = float(np.sum(power) * 1e-3)
+    qvel = np.zeros(model.nv)
+    qvel[dofs] = rate_next[-1]
+    qpos = np.zeros(model.nq)
+    for a in traj.axes:
+        qpos[model.joint(a).qposadr[0]] = plant.angles[("pitch", "roll").index(a)]
+    energy = kinetic_energy(model, qpos, qvel)
+    peak = max(float(np.sum(np.abs(traj["delivered_torque"] * rate)) * 1e-3), 1e-6)
+    assert energy == pytest.approx(work, abs=2e-3 * peak), (energy, work, peak)
 
 
 def test_two_axis_controls_both_axes(make_env):
@@ -51,12 +85,14 @@ def test_two_axis_controls_both_axes(make_env):
     assert "pitch.theta_pred" in traj.telemetry and "roll.theta_pred" in traj.telemetry
 
 
-def test_trajectory_json_roundtrip(make_env, tmp_path):
-    traj = run_episode(make_env("nominal_step"), controllers.LQR(), seed=0)
+def test_trajectory_json_roundtrip_keeps_the_realized_scenario(make_env, tmp_path):
+    traj = run_episode(make_env("random"), controllers.LQR(), seed=4)
     back = Trajectory.load(traj.save(tmp_path / "t.json"))
-    np.testing.assert_array_equal(back["angle"], traj["angle"])
+    for name in traj.signals:
+        np.testing.assert_array_equal(back[name], traj[name])
     np.testing.assert_array_equal(back["theta_pred"], traj["theta_pred"])
-    assert back.meta["scenario"] == "nominal_step"
+    assert back.scenario == traj.scenario and back.scenario.randomize is None
+    assert metrics.compute(back) == metrics.compute(traj)
 
 
 @pytest.mark.parametrize("action, message", [
@@ -80,7 +116,7 @@ def test_torque_beyond_the_limit_is_saturated_and_counted():
     assert not info["saturated"] and info["saturation_count"] == 0
     _, _, _, _, info = env.step(np.array([100.0]))
     assert info["saturated"] and info["saturation_count"] == 1
-    assert info["demand"][0] == pytest.approx(env.torque_limit)
+    assert info["applied"][0] == pytest.approx(env.torque_limit)
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -7,7 +7,7 @@ import pytest
 import controllers
 from sidestick_env import run_episode
 from sidestick_env.experiments import metrics
-from sidestick_env.model import PlantModel
+from sidestick_env.base.linear import PlantModel
 
 
 @pytest.fixture(scope="module")

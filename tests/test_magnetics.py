@@ -8,7 +8,7 @@ import magpylib as magpy
 import numpy as np
 import pytest
 
-from sidestick_env import paths
+from sidestick_env.base import assets
 from sidestick_env.cli import main
 from sidestick_env.magnetics import ActuatorDesign, TorqueMap
 from sidestick_env.magnetics import closed_form, field3d, optimize, performance
@@ -17,7 +17,7 @@ from sidestick_env.magnetics.design import DEG
 
 @pytest.fixture(scope="module")
 def reference():
-    return ActuatorDesign.load(paths.REFERENCE_DESIGN)
+    return ActuatorDesign.load(assets.REFERENCE_DESIGN)
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +102,7 @@ def test_ironless_torque_is_linear_in_i_q(map3d):
 def test_default_map_is_the_3d_map_of_the_reference_design(map3d, reference):
     """The shipped assets/torque_map.json: the 3D model of the reference design, recording the
     design and the code version (regenerate with ``sidestick design map --out assets``)."""
-    shipped = TorqueMap.load(paths.TORQUE_MAP)
+    shipped = TorqueMap.load(assets.TORQUE_MAP)
     assert shipped.method == map3d.method
     assert shipped.design == reference.to_dict()
     assert shipped.version.startswith("sidestick_env")
@@ -199,7 +199,7 @@ def _set_material(**fields):
     (_set(rotor=1), r"unknown field\(s\) \['rotor'\]"),
 ])
 def test_bad_design_files_name_the_constraint(tmp_path, edit, message):
-    data = json.loads(paths.REFERENCE_DESIGN.read_text())
+    data = json.loads(assets.REFERENCE_DESIGN.read_text())
     edit(data)
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(data))

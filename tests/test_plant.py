@@ -7,11 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from sidestick_env import paths
+from sidestick_env.base import assets
 from sidestick_env.actuator import PMSM
 from sidestick_env.env import SidestickEnv
 from sidestick_env.magnetics import TorqueMap
-from sidestick_env.params import Drive, Timing
+from sidestick_env.base.params import Drive, Timing
 
 
 def analytic_angle(t, u_of_t, J, B, t_d):
@@ -40,7 +40,7 @@ class Pulses:
 
 
 def test_open_loop_matches_analytic_solution():
-    base = TorqueMap.load(paths.TORQUE_MAP)
+    base = TorqueMap.load(assets.TORQUE_MAP)
     flat = TorqueMap.linear(base.kt_nominal, base.rated_current)
     env = SidestickEnv("nominal_step", torque_map=flat, ideal_current_loop=True)
     model = env.nominal_model()

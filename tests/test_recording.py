@@ -18,13 +18,16 @@ from sidestick_env import RerunRecorder, run_episode
 from sidestick_env.cli import main
 from sidestick_env.experiments import recording as R
 from sidestick_env.experiments import scene
-from sidestick_env.plant import AXES, PlantChanges, build_model
+from sidestick_env.base.units import AXES
+from sidestick_env.plant import PlantChanges, build_model
 
 
 class FakeSMC(controllers.LQR):
-    """LQR that also reports sliding-mode telemetry, so its views and entities get exercised."""
+    """LQR that also reports sliding-mode telemetry (declared as the adaptive SMC declares
+    its own), so its views and entities get exercised."""
 
     name = "smc_test"
+    telemetry_signals = controllers.AdaptiveOptimalSMC.telemetry_signals
 
     def telemetry(self):
         tel = dict(super().telemetry())
@@ -99,7 +102,14 @@ def test_a_controller_keeps_its_colour_and_name_in_every_view(two_scenarios, tmp
         grip = data[f"{run}/gimbal/roll_frame/stick/grip"]
         assert grip["Capsules3D:colors"] == [base] and grip["Points3D:labels"] == ["lqr"]
     assert R.controller_color("lqr") != R.controller_color("aosmc")
-    assert R.controller_color("my_pid") == R.controller_color("my_pid")   # CRC-32, stable
+    # a name outside the palette keeps its colour from one process to the next (CRC-32, not
+    # Python's per-process salted hash)
+    code = ("from sidestick_env.experiments.colors import controller_color as c; "
+            "print(*c('my_pid'))")
+    seen = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env=os.environ | {"PYTHONHASHSEED": seed}).stdout
+            for seed in ("1", "2")}
+    assert seen == {" ".join(map(str, R.controller_color("my_pid"))) + "\n"}
 
 
 def test_recording_is_deterministic_for_the_same_seed(make_env, tmp_path):
@@ -202,7 +212,7 @@ def test_bad_paths_fail_clearly_before_any_simulation(make_env, tmp_path, monkey
     env = make_env()
     with pytest.raises(FileNotFoundError, match="does not exist"):
         RerunRecorder(env, missing)
-    assert env.unwrapped._k == -1   # never reset, never stepped
+    assert env.unwrapped.sim.k == -1   # never reset, never stepped
 
 
 def test_runs_added_one_by_one_and_twice_refused(two_scenarios, tmp_path):

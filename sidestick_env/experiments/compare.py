@@ -18,9 +18,9 @@ import numpy as np
 
 import controllers
 
-from ..episode import Trajectory, run_episode
-from ..scenarios import get_scenario
+from ..scenarios import Scenario, get_scenario
 from . import metrics
+from .episode import Trajectory, run_episode
 
 DEFAULT_SCENARIOS = ("nominal_step", "disturbed")
 DEFAULT_CONTROLLERS = ("lqr", "lqr_smith", "camacho", "camacho_fopdt", "aosmc", "aosmc_smith")
@@ -51,21 +51,21 @@ def progress_printer(stream=sys.stderr) -> Callable[[int, int, str], None]:
     return show
 
 
-def run(scenarios: Sequence[str] = DEFAULT_SCENARIOS,
+def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
         names: Sequence[str] = DEFAULT_CONTROLLERS, sweep: int = 0, seed: int = 0,
         progress: Callable[[int, int, str], None] | None = None) -> Comparison:
-    """Every controller on every scenario; with ``sweep`` > 0 also that many seeded
-    ``random`` episodes per controller (mean and worst RMS)."""
-    for s in scenarios:
-        get_scenario(s)
+    """Every controller on every scenario (by name or built by hand; runs are keyed by the
+    scenario's name); with ``sweep`` > 0 also that many seeded ``random`` episodes per
+    controller (mean and worst RMS)."""
+    resolved = {sc.name: sc for sc in map(get_scenario, scenarios)}
     for c in names:
         if c not in controllers.REGISTRY:
             raise ValueError(f"unknown controller {c!r}; available: {', '.join(controllers.REGISTRY)}")
     t0 = time.perf_counter()
-    comp = Comparison(list(scenarios), list(names))
-    jobs = [(s, c) for s in scenarios for c in names]
+    comp = Comparison(list(resolved), list(names))
+    jobs = [(s, c) for s in resolved for c in names]
     total = len(jobs) + sweep * len(names)
-    envs = {s: gym.make("sidestick_env:Sidestick-v0", scenario=s) for s in scenarios}
+    envs = {s: gym.make("sidestick_env:Sidestick-v0", scenario=sc) for s, sc in resolved.items()}
     for i, (s, c) in enumerate(jobs, 1):
         if progress:
             progress(i, total, f"{s} / {c}")
@@ -248,7 +248,7 @@ def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]
     """
     scenario = get_scenario("constant_load")
     w = scenario.loads["pitch"].magnitude
-    env = gym.make("sidestick_env:Sidestick-v0", scenario="constant_load")
+    env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario)
     model = env.unwrapped.nominal_model()
     out = {}
     for label, name, options in study:
@@ -270,7 +270,7 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
     import dataclasses
     from pathlib import Path
 
-    from .. import jsonfile
+    from ..base import files
 
     first = next(iter(comp.runs.values()))
     payload = {
@@ -279,7 +279,8 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
         "dead_time_bound_percent": {s: next(iter(comp.metrics[s].values()))["rms_bound"]
                                     for s in comp.scenarios},
         "assumptions": first.meta["assumptions"],
-        "scenarios": {s: get_scenario(s).summary() for s in comp.scenarios},
+        "scenarios": {s: comp.runs[(s, comp.controllers[0])].scenario.to_dict()
+                      for s in comp.scenarios},
         "controllers": {c: {"description": controllers.REGISTRY[c][2],
                             "params": comp.runs[(comp.scenarios[0], c)].meta["policy_params"]}
                         for c in comp.controllers},
@@ -293,4 +294,4 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
                           "reached_fraction_of_peak": REACHED,
                           "settle_band": metrics.SETTLE_BAND},
     }
-    return jsonfile.write(Path(out) / "metrics.json", payload, indent=1)
+    return files.write(Path(out) / "metrics.json", payload, indent=1)

@@ -13,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..episode import Trajectory
-from ..scenarios import Scenario, Step, get_scenario
+from ..base.tables import table
+from ..scenarios import Step
+from .episode import Trajectory
 
 SETTLE_BAND = 0.02  # settling and recovery band, fraction of the scale
 
@@ -53,15 +54,15 @@ def _settle(t: np.ndarray, err: np.ndarray, band: float, start: float = 0.0) -> 
     return float(tt[last + 1] - start)
 
 
-def compute(traj: Trajectory, axis: str | None = None, scenario: Scenario | None = None
-            ) -> dict[str, Any]:
-    """Metrics of one axis of a trajectory (default: its first controlled axis)."""
-    axes = traj.meta.get("axes", ["pitch"])
+def compute(traj: Trajectory, axis: str | None = None) -> dict[str, Any]:
+    """Metrics of one axis of a trajectory (default: its first controlled axis), against the
+    trajectory's own realized scenario (its reference and load)."""
+    axes = traj.axes
     axis = axis or axes[0]
     if axis not in axes:
         raise ValueError(f"axis {axis!r} is not controlled in this trajectory ({axes})")
     j = axes.index(axis)
-    scenario = scenario or get_scenario(traj.meta["scenario"])
+    scenario = traj.scenario
     ref_spec = scenario.references[axis]
     t = traj.time
     dt = float(traj.meta["dt"])
@@ -113,10 +114,8 @@ def compute(traj: Trajectory, axis: str | None = None, scenario: Scenario | None
     return out
 
 
-def fmt(value: Any) -> str:
-    """A metric as printed: None as a dash, floats to four significant figures."""
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+def metrics_table(columns: dict[str, dict[str, Any]], keys: list[str] | None = None) -> str:
+    """One row per metric, one column per run (name -> metrics dict)."""
+    keys = keys or list(METRICS)
+    rows = [[METRICS[k][0], METRICS[k][1]] + [columns[c].get(k) for c in columns] for k in keys]
+    return table(["metric", "unit", *columns], rows)

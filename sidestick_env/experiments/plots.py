@@ -11,33 +11,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..scenarios import get_scenario  # noqa: E402
-
-DEG = 180.0 / np.pi
-# fixed colours per controller, shared by every figure (and by the rerun recordings)
-COLOURS = {"lqr": "#1f77b4", "lqr_smith": "#6baed6", "camacho": "#d62728",
-           "camacho_fopdt": "#ff9896", "aosmc": "#2ca02c", "aosmc_smith": "#98df8a",
-           "aosmc_exact": "#17becf", "aosmc_oracle": "#bcbd22"}
-
-
-def colour(name: str) -> str:
-    if name in COLOURS:
-        return COLOURS[name]
-    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    return cycle[sum(map(ord, name)) % len(cycle)]
+from ..base.units import DEG  # noqa: E402
+from .colors import hex_color  # noqa: E402
 
 
 def _position(ax, comp, scenario: str, title: str) -> None:
-    sc = get_scenario(scenario)
     first = comp.runs[(scenario, comp.controllers[0])]
+    sc = first.scenario
     t = first.time
     ref = first["reference"][:, 0]
     delayed, _ = sc.references["pitch"].sample(t - first.meta["delay"])
-    ax.plot(t, ref * DEG, "k-", lw=1.0, label="reference r(t)")
-    ax.plot(t, delayed * DEG, "k:", lw=1.0, label="r(t - t_d)")
+    ax.plot(t, ref / DEG, "k-", lw=1.0, label="reference r(t)")
+    ax.plot(t, delayed / DEG, "k:", lw=1.0, label="r(t - t_d)")
     for c in comp.controllers:
         traj = comp.runs[(scenario, c)]
-        ax.plot(traj.time, traj["angle"][:, 0] * DEG, color=colour(c), lw=1.4, label=c)
+        ax.plot(traj.time, traj["angle"][:, 0] / DEG, color=hex_color(c), lw=1.4, label=c)
     load = sc.loads.get("pitch")
     if load is not None:
         ax.axvline(load.time, color="0.5", ls="--", lw=0.8)
@@ -53,7 +41,7 @@ def _position(ax, comp, scenario: str, title: str) -> None:
 def _torque(ax, comp, scenario: str) -> None:
     for c in comp.controllers:
         traj = comp.runs[(scenario, c)]
-        ax.plot(traj.time, traj["delivered_torque"][:, 0], color=colour(c), lw=1.0, label=c)
+        ax.plot(traj.time, traj["delivered_torque"][:, 0], color=hex_color(c), lw=1.0, label=c)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("delivered torque (N m)")
     ax.grid(alpha=0.3)
@@ -78,8 +66,8 @@ def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
                              sharex=True, squeeze=False)
     for ax, c in zip(axes[:, 0], names):
         traj = comp.runs[(scenario, c)]
-        unit = "N m" if c.startswith("aosmc") else "rad/s"
-        ax.plot(traj.time, traj.telemetry["sigma"], color=colour(c), lw=1.2)
+        unit = traj.signal("sigma").unit
+        ax.plot(traj.time, traj.telemetry["sigma"], color=hex_color(c), lw=1.2)
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_ylabel(f"sigma ({unit})")
         ax.set_title(f"{c}: sliding surface", fontsize=9)

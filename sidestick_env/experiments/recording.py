@@ -5,10 +5,12 @@ One file per command, written by a file sink (no viewer, no network). Each run l
 
 * ``{group}`` (``position``, ``torque``, ``current``, ...): the run's signals of that group
   side by side in one ``Scalars`` entity, a series per column (per controlled axis, per
-  actuator, one for telemetry), in SI units (``episode.UNITS``); its legend (``SeriesLines``)
-  and ``SidestickSeries`` (signal, column label, unit, telemetry or not, per column) are
-  static. Trajectory signals are :data:`DEFAULT_SIGNALS` unless told otherwise; policy
-  telemetry (sigma, rho, theta_pred, omega_pred, u_eq, u_switch, ...) is always there;
+  actuator, one for telemetry), in SI units; its legend (``SeriesLines``) and
+  ``SidestickSeries`` (signal, column label, unit, telemetry or not, per column) are static.
+  Which group, shade and width a signal gets is declared with it
+  (:data:`~sidestick_env.base.signals.SIGNALS`, a policy's ``telemetry_signals``).
+  Trajectory signals are :data:`DEFAULT_SIGNALS` (those declared ``logged``) unless told
+  otherwise; policy telemetry (sigma, rho, theta_pred, ...) is always there;
 * ``gimbal/...``: the stick as shapes posed by the angles (:mod:`.scene`).
 
 ``/{scenario}/about`` holds the figures of the scenario's runs and the assumptions as text.
@@ -17,18 +19,16 @@ A group is a view of the default blueprint (:data:`VIEWS`). Everything is on the
 timeline, a duration that rerun stores in integer ns (``round(t * 1e9)``). A group's whole
 series go in one ``send_columns`` (one entity per group, not per signal: each entity costs a
 rerun call and a chunk, and that, not the data, is most of the cost of writing). A controller
-keeps its colour and its name in every view (:func:`controller_color`). :func:`record` writes a
+keeps its colour and its name in every view (:func:`~.colors.controller_color`). :func:`record` writes a
 set of runs, :class:`RunRecording` takes them as they finish. :func:`read`,
 :func:`run_signals` and :func:`read_blueprint` read a file back with rerun's ``RrdReader``.
 """
 
 from __future__ import annotations
 
-import colorsys
 import functools
 import json
 import uuid
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Mapping, NamedTuple, Sequence
@@ -38,11 +38,13 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import Chunk
 
-from ..episode import PER_ACTUATOR, UNITS, Trajectory
-from ..jsonfile import jsonable
-from ..paths import check_writable
-from ..plant import ACTUATORS, AXES, PlantChanges
-from .report import assumptions_table
+from ..base.files import check_writable, jsonable
+from ..base.signals import SIGNALS, Signal
+from ..base.tables import assumptions_table
+from ..base.units import AXES
+from ..scenarios import Scenario
+from .colors import controller_color
+from .episode import Trajectory
 from .scene import ArrowBatch, Gimbal, gimbal, static_chunk
 
 APPLICATION_ID = "sidestick_env"
@@ -56,60 +58,16 @@ VIEWS: dict[str, str | None] = {
     "sliding_surface": "sliding surface σ, adaptive gain ρ",
     "current": "current i_q (A)",
     "temperature": "winding temperature (degC)",
+    "telemetry": "other policy telemetry",
     "reward": None,
 }
-# name -> (group, shade, line width, shown by default); telemetry names without axis prefix
-STYLE: dict[str, tuple[str, str, float, bool]] = {
-    "angle": ("position", "base", 2.0, True),
-    "reference": ("position", "ref", 1.0, True),
-    "measured_angle": ("position", "light", 1.0, False),
-    "theta_pred": ("position", "dark", 1.0, True),
-    "rate": ("rate", "base", 2.0, True),
-    "reference_rate": ("rate", "ref", 1.0, True),
-    "omega_pred": ("rate", "dark", 1.0, True),
-    "demand": ("torque", "base", 1.5, True),
-    "applied": ("torque", "light", 1.0, False),
-    "delivered_torque": ("torque", "dark", 2.0, True),
-    "load_torque": ("torque", "ref", 1.0, True),
-    "actuator_torque": ("torque", "light", 1.0, False),
-    "u": ("torque", "light", 1.0, False),
-    "u_eq": ("torque", "dark", 1.0, False),
-    "u_switch": ("torque", "light", 1.0, True),
-    "sigma": ("sliding_surface", "base", 2.0, True),
-    "rho": ("sliding_surface", "dark", 1.0, True),
-    "reaching_ok": ("sliding_surface", "light", 1.0, False),
-    "i_q": ("current", "base", 1.5, True),
-    "temperature": ("temperature", "base", 1.5, True),
-    "reward": ("reward", "base", 1.0, True),
-}
-UNKNOWN = ("sliding_surface", "base", 1.0, True)   # any other telemetry or signal
-TELEMETRY_UNITS = {"theta_pred": "rad", "omega_pred": "rad/s", "u": "N m", "u_eq": "N m",
-                   "u_switch": "N m"}
 SERIES_ARCHETYPE = "SidestickSeries"   # per group entity: which signal each column is
-# The signals the issue asks for; ``signals=None`` logs every signal of a trajectory.
-DEFAULT_SIGNALS = ("angle", "reference", "demand", "delivered_torque", "load_torque", "i_q",
-                   "temperature")
+# The signals a recording holds unless told otherwise; ``signals=None`` logs every one.
+DEFAULT_SIGNALS = tuple(s.name for s in SIGNALS if s.logged)
 
-# Fixed colours (RGB) of the known controllers; others get a stable hue from their name.
-PALETTE: dict[str, tuple[int, int, int]] = {
-    "lqr": (31, 119, 180), "lqr_exact": (31, 119, 180), "lqr_smith": (23, 190, 207),
-    "lqr_filtered_smith": (148, 103, 189),
-    "camacho": (255, 127, 14), "camacho_smith": (188, 189, 34),
-    "aosmc": (44, 160, 44), "aosmc_exact": (44, 160, 44), "aosmc_smith": (214, 39, 40),
-    "aosmc_filtered_smith": (227, 119, 194),
-}
 _SHADES = {"base": (None, 0.0), "light": ((255, 255, 255), 0.45), "dark": ((0, 0, 0), 0.35),
            "ref": ((128, 128, 128), 0.6)}
 GIMBAL_SPACING = 0.3   # m between the sticks of a scenario's controllers in the 3D view
-
-
-def controller_color(name: str) -> tuple[int, int, int]:
-    """The controller's colour (RGB): fixed for known names, a stable hue from the name
-    otherwise (CRC-32, not Python's per-process ``hash``)."""
-    if name in PALETTE:
-        return PALETTE[name]
-    hue = (zlib.crc32(name.encode()) % 360) / 360.0
-    return tuple(int(round(255 * c)) for c in colorsys.hsv_to_rgb(hue, 0.75, 0.8))
 
 
 def shade(rgb: Sequence[int], kind: str, column: int = 0) -> tuple[int, int, int]:
@@ -129,29 +87,31 @@ def run_path(scenario: str, *parts: str) -> str:
 
 @dataclass(frozen=True)
 class Series:
-    """What one logged signal is: its name, a label per column (axis or actuator) and
-    whether it is policy telemetry."""
+    """What one logged signal is: its declaration, a label per column (controlled axis or
+    actuator) and whether it is policy telemetry."""
 
-    name: str
+    signal: Signal
     columns: tuple[str, ...] = ("",)
     telemetry: bool = False
 
     @property
-    def style(self) -> tuple[str, str, float, bool]:
-        """(group, shade, line width, shown by default)."""
-        key = self.name.rsplit(".", 1)[-1] if self.telemetry else self.name  # pitch.sigma
-        return STYLE.get(key, UNKNOWN)
+    def name(self) -> str:
+        return self.signal.name
 
     @property
     def unit(self) -> str:
-        key = self.name.rsplit(".", 1)[-1]
-        return TELEMETRY_UNITS.get(key, "") if self.telemetry else UNITS.get(key, "")
+        return self.signal.unit
+
+    @property
+    def style(self) -> tuple[str, str, float, bool]:
+        """(group, shade, line width, shown by default)."""
+        s = self.signal
+        return (s.group or "telemetry", s.role, s.line, s.shown)
 
 
 def series_of(traj: Trajectory, signals: Iterable[str] | None = DEFAULT_SIGNALS
               ) -> list[tuple[Series, np.ndarray]]:
     """The signals (``None``: all) and all telemetry of a trajectory, with their arrays."""
-    axes = tuple(traj.meta.get("axes", AXES))
     names = list(traj.signals) if signals is None else list(signals)
     unknown = [n for n in names if n not in traj.signals]
     if unknown:
@@ -159,10 +119,10 @@ def series_of(traj: Trajectory, signals: Iterable[str] | None = DEFAULT_SIGNALS
                          f"{', '.join(traj.signals)}")
     out = []
     for name in names:
-        values = traj.signals[name]
-        cols = ACTUATORS if name in PER_ACTUATOR else (axes if values.ndim == 2 else ("",))
-        out.append((Series(name, tuple(cols)), values))
-    out += [(Series(name, telemetry=True), v) for name, v in traj.telemetry.items()]
+        signal = traj.signal(name)
+        cols = traj.axes if signal.per == "axis" else signal.columns
+        out.append((Series(signal, tuple(cols)), traj.signals[name]))
+    out += [(Series(traj.signal(name), telemetry=True), v) for name, v in traj.telemetry.items()]
     return out
 
 
@@ -238,14 +198,15 @@ def log_static(rec: rr.RecordingStream, run: Run, stick: Gimbal,
 
 
 def log_about(rec: rr.RecordingStream, scenario: str,
-              runs: Sequence[tuple[str, Mapping]]) -> None:
-    """``/{scenario}/about``: per run (controller, meta) its policy, seed, parameters and
-    true plant, then the assumed figures (once if the runs share them)."""
+              runs: Sequence[tuple[str, Mapping, Scenario]]) -> None:
+    """``/{scenario}/about``: per run (controller, meta, realized scenario) its policy, seed,
+    parameters and scenario figures, then the assumed figures (once if the runs share
+    them)."""
     lines = [f"# {scenario}", ""]
     tables = []
-    for controller, meta in runs:
+    for controller, meta, realized in runs:
         figures = {k: meta.get(k) for k in ("policy", "seed", "policy_params")}
-        figures["plant"] = meta.get("scenario_figures", {}).get("plant")
+        figures["scenario"] = realized.to_dict()
         lines += [f"## {controller}", "", "```json",
                   json.dumps(figures, indent=1, default=jsonable), "```", ""]
         table = assumptions_table(meta.get("assumptions", []))
@@ -270,12 +231,6 @@ def send(rec: rr.RecordingStream, run: Run, stick: Gimbal, time: np.ndarray,
     stick.send_pose(rec, f"{run.path}/gimbal", index, angles)
 
 
-def plant_changes(meta: Mapping) -> PlantChanges:
-    """The true plant of a run from its meta (the MJCF's if the meta does not say)."""
-    plant = meta.get("scenario_figures", {}).get("plant")
-    return PlantChanges(**plant) if plant else PlantChanges()
-
-
 def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj: Trajectory,
                    *, signals: Iterable[str] | None = DEFAULT_SIGNALS,
                    offset: Sequence[float] = (0.0, 0.0, 0.0)) -> Run:
@@ -283,11 +238,10 @@ def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj
     MJCF. An axis the trajectory does not control is not in it: its angle is drawn at 0 rad."""
     values = dict(series_of(traj, signals))
     run = Run(run_path(scenario, controller), controller, tuple(values))
-    meta = traj.meta
-    stick = gimbal(plant_changes(meta))
+    stick = gimbal(traj.scenario.plant)
     log_static(rec, run, stick, offset)
     angles = np.zeros((len(traj), len(AXES)))
-    for j, axis in enumerate(meta.get("axes", AXES)):
+    for j, axis in enumerate(traj.axes):
         angles[:, AXES.index(axis)] = traj.signals["angle"][:, j]
     send(rec, run, stick, traj.time, values, angles)
     return run
@@ -374,7 +328,7 @@ class RunRecording:
         self.signals = None if signals is None else tuple(signals)
         self.name = name
         self.runs: dict[str, list[Run]] = {}   # scenario -> its runs, in the order added
-        self._meta: dict[str, list[tuple[str, Mapping]]] = {}
+        self._meta: dict[str, list[tuple[str, Mapping, Scenario]]] = {}
         self.rec: rr.RecordingStream | None = open_file(self.path, recording_id=recording_id)
 
     def add(self, scenario: str, controller: str, traj: Trajectory) -> Run:
@@ -390,7 +344,7 @@ class RunRecording:
         run = log_trajectory(self.rec, scenario, controller, traj, signals=self.signals,
                              offset=(0.0, -GIMBAL_SPACING * len(members), 0.0))
         members.append(run)
-        self._meta.setdefault(scenario, []).append((controller, traj.meta))
+        self._meta.setdefault(scenario, []).append((controller, traj.meta, traj.scenario))
         return run
 
     def close(self) -> Path:

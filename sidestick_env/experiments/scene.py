@@ -19,8 +19,9 @@ import pyarrow as pa
 import rerun as rr
 from rerun.chunk import Chunk
 
-from .. import paths
-from ..plant import AXES, PlantChanges, build_model
+from ..base.assets import MJCF
+from ..base.units import AXES
+from ..plant import PlantChanges, build_model
 
 GRIP_GEOM = "grip"      # drawn in the controller's colour
 LABEL_SITE = "grip_mid"  # the controller's name is written 0.05 m above it
@@ -90,7 +91,7 @@ def quaternion_column(q: np.ndarray) -> rr.ComponentColumn:
                               offsets=np.arange(len(q) + 1, dtype=np.int32))
 
 
-def gimbal(changes: PlantChanges = PlantChanges(), mjcf: str | Path = paths.MJCF) -> "Gimbal":
+def gimbal(changes: PlantChanges = PlantChanges(), mjcf: str | Path = MJCF) -> "Gimbal":
     """The :class:`Gimbal` drawing a plant. What it draws depends only on the MJCF and on
     whether a hand is on the grip, so one is built per such pair (compiling the model and
     converting its shapes is most of the cost of logging them)."""
@@ -105,7 +106,7 @@ def _gimbal(hand: bool, mjcf: str) -> "Gimbal":
 class Gimbal:
     """Body tree and shapes of the visual model; logs them under a root entity."""
 
-    def __init__(self, hand: bool = False, mjcf: str | Path = paths.MJCF):
+    def __init__(self, hand: bool = False, mjcf: str | Path = MJCF):
         # the hand's mass only decides whether it is drawn (hands-off: transparent)
         m = self.model = build_model(PlantChanges(hand_mass=1.0 if hand else 0.0), mjcf,
                                      visual=True)

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import paths
+from ..base.assets import REFERENCE_DESIGN
 from .design import DEG, ActuatorDesign
 
 
@@ -66,7 +66,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     from .performance import OperatingPoint, closed_form_kt, evaluate, of_map, report
     from .torque_map import TorqueMap
 
-    design_path = Path(args.design) if args.design else paths.REFERENCE_DESIGN
+    design_path = Path(args.design) if args.design else REFERENCE_DESIGN
     design = ActuatorDesign.load(design_path)
     out = _out_dir(args.out)
     t0 = time.perf_counter()
@@ -102,7 +102,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
 
     from . import optimize, plots
 
-    base = ActuatorDesign.load(Path(args.design) if args.design else paths.REFERENCE_DESIGN)
+    base = ActuatorDesign.load(Path(args.design) if args.design else REFERENCE_DESIGN)
     settings = optimize.Settings(weights=tuple(args.weights), starts=args.starts, seed=args.seed,
                                  max_mass=args.max_mass, confirm=0 if args.no_3d else 3,
                                  fill_box_length=not args.box_inequality)
@@ -118,7 +118,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
         weights = list(np.linspace(0.0, 1.0, args.sweep))
         sweep_settings = dataclasses.replace(settings, starts=max(2, settings.starts // 2))
         results = optimize.sweep(weights, sweep_settings, base, progress)
-        from ..experiments.report import table
+        from ..base.tables import table
 
         print()
         print(table(["gamma_1", "gamma_2", "p", "poles", "torque N m", "efficiency", "mass kg"],
@@ -141,7 +141,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
     mp = dsub.add_parser("map", help="compute a design's torque map (3D magpylib)")
     mp.add_argument("--design", default=None,
-                    help=f"design JSON (default: {paths.REFERENCE_DESIGN.name}, the reference)")
+                    help=f"design JSON (default: {REFERENCE_DESIGN.name}, the reference)")
     mp.add_argument("--out", default=".", help="folder for torque_map.json (default: .)")
     mp.add_argument("--closed-form", action="store_true",
                     help="use the 2D closed form instead of the 3D model")

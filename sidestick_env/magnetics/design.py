@@ -16,9 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .. import jsonfile
-
-DEG = math.pi / 180.0
+from ..base import files
+from ..base.units import DEG, TRAVEL
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class ActuatorDesign:
     box_length: float = 0.175          # m, L_box (paper Table 1)
     box_height: float = 0.150          # m, H_box
     box_depth: float = 0.060           # m, P_box
-    travel: float = 15 * DEG           # rad, +- travel (paper Table 1)
+    travel: float = TRAVEL             # rad, +- travel (paper Table 1)
     winding_radius: float = 0.120      # m, mean radius of the winding band
     winding_thickness: float = 0.006   # m, radial
     gap: float = 0.0005                # m, mechanical gap on each side of the winding
@@ -334,7 +333,7 @@ class ActuatorDesign:
     @classmethod
     def load(cls, path: str | Path) -> "ActuatorDesign":
         path = Path(path)
-        data = jsonfile.read(path, "design")
+        data = files.read(path, "design")
         try:
             return cls.from_dict(data)
         except (TypeError, ValueError) as exc:

@@ -327,7 +327,7 @@ def sweep(weights: list[float], settings: Settings = Settings(), base: ActuatorD
 
 def summary(result: Result) -> str:
     """The optimum next to the paper's Table 2, the candidates, and the figures assumed."""
-    from ..experiments.report import table
+    from ..base.tables import table
     from .performance import report
 
     d = result.design

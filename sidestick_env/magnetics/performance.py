@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from ..params import _f, describe
+from ..base.params import describe, figure
 from .closed_form import remanence
 from .design import DEG, ActuatorDesign
 
@@ -33,14 +33,14 @@ from .design import DEG, ActuatorDesign
 class OperatingPoint:
     """The figures behind the performance figures (name, value, unit, source: see ``rows``)."""
 
-    speed: float = _f(100 * DEG, "rad/s", "paper",
+    speed: float = figure(100 * DEG, "rad/s", "paper",
                       "speed of the efficiency eq. 10: the specified maximum, 100 deg/s")
-    winding_temperature: float = _f(20.0, "degC", "assumed",
+    winding_temperature: float = figure(20.0, "degC", "assumed",
                                     "winding temperature for R in the Joule losses of eq. 10")
-    torque_spec: float = _f(3.2, "N m", "paper", "required torque per actuator (eq. 1)")
-    thermal_torque: float = _f(3.2, "N m", "paper", "torque held in the thermal check")
-    thermal_duration: float = _f(300.0, "s", "paper", "3.2 N m for at most 5 minutes")
-    start_temperature: float = _f(55.0, "degC", "assumed",
+    torque_spec: float = figure(3.2, "N m", "paper", "required torque per actuator (eq. 1)")
+    thermal_torque: float = figure(3.2, "N m", "paper", "torque held in the thermal check")
+    thermal_duration: float = figure(300.0, "s", "paper", "3.2 N m for at most 5 minutes")
+    start_temperature: float = figure(55.0, "degC", "assumed",
                                   "winding and magnets at the start of the thermal check "
                                   "(hot cockpit); also the magnet temperature for Kt there")
 
@@ -167,7 +167,7 @@ def of_map(design: ActuatorDesign, tmap, op: OperatingPoint = OperatingPoint()) 
 def report(perfs: dict[str, Performance], op: OperatingPoint = OperatingPoint()) -> str:
     """Side-by-side table of performances (column name -> Performance), then the limits and the
     operating point."""
-    from ..experiments.report import assumptions_table, table
+    from ..base.tables import assumptions_table, table
 
     names = list(perfs)
     ps = list(perfs.values())

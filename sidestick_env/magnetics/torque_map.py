@@ -11,36 +11,19 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .. import jsonfile
-from .design import DEG, ActuatorDesign
+from ..base import files
+from ..base.units import DEG, TRAVEL
+from ..base.version import code_version
+from .design import ActuatorDesign
 
 FORMAT = "sidestick-torque-map/1"
 MAP_RANGE = 20 * DEG  # 2 deg beyond the +-18 deg mechanical stops
-
-
-def code_version() -> str:
-    """Package version, with the git commit when run from a checkout (``+dirty`` when tracked
-    files differ from it)."""
-    from sidestick_env import __version__
-
-    def git(*args: str) -> str:
-        return subprocess.run(["git", *args], capture_output=True, text=True, timeout=5,
-                              cwd=Path(__file__).parent).stdout.strip()
-
-    try:
-        rev = git("rev-parse", "--short", "HEAD")
-        if rev and git("status", "--porcelain", "--untracked-files=no"):
-            rev += "+dirty"
-    except (OSError, subprocess.SubprocessError):
-        rev = ""
-    return f"sidestick_env {__version__}" + (f" (git {rev})" if rev else "")
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,7 +42,7 @@ class TorqueMap:
     design: dict[str, Any] | None = None
     method: str = ""
     version: str = ""
-    travel: float = 15 * DEG
+    travel: float = TRAVEL
     _fast: tuple = field(init=False, repr=False)
     _kq: list = field(init=False, repr=False)
     lookup: Any = field(init=False, repr=False)
@@ -189,7 +172,7 @@ class TorqueMap:
                                       method="closed-form 2D Halbach field, Lorentz force")
 
     @classmethod
-    def linear(cls, kt: float, rated_current: float, travel: float = 15 * DEG) -> "TorqueMap":
+    def linear(cls, kt: float, rated_current: float, travel: float = TRAVEL) -> "TorqueMap":
         """A flat map T = kt * i_q (no ripple): for tests and idealised studies."""
         i_max = 1.5 * rated_current
         theta = np.array([-MAP_RANGE, MAP_RANGE])
@@ -227,7 +210,7 @@ class TorqueMap:
     @classmethod
     def load(cls, path: str | Path) -> "TorqueMap":
         path = Path(path)
-        data = jsonfile.read(path, "torque map")
+        data = files.read(path, "torque map")
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"torque map file {path}: 'format' must be {FORMAT!r}")
         missing = {"theta", "i_q", "torque", "rated_current"} - set(data)
@@ -238,6 +221,6 @@ class TorqueMap:
                        rated_current=float(data["rated_current"]), kd=data.get("kd"),
                        design=data.get("design"), method=data.get("method", ""),
                        version=data.get("code_version", ""),
-                       travel=float(data.get("travel", 15 * DEG)))
+                       travel=float(data.get("travel", TRAVEL)))
         except (TypeError, ValueError) as exc:
             raise ValueError(f"torque map file {path}: {exc}") from None

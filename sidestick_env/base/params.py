@@ -5,7 +5,7 @@ paper), ``design`` (``DESIGN.md``, the project's design notes) or ``assumed`` (o
 figure behind it). :func:`describe` lists them, and every result the project prints or writes
 carries that list next to it. Mechanical figures (masses, geometry, damping, stops) live in
 ``assets/sidestick.xml`` and are read from the compiled model; actuator geometry lives in the
-design file (``assets/designs/reference.json``); scenario figures live in the scenario registry.
+design file (``assets/designs/reference.json``); scenario figures live in the scenarios.
 """
 
 from __future__ import annotations
@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-def _f(default: Any, unit: str, source: str, note: str = "") -> Any:
+def figure(default: Any, unit: str, source: str, note: str = "") -> Any:
+    """A dataclass field for a figure: its default, unit, source (paper, design, assumed) and
+    a note, listed by :func:`describe`."""
     return field(default=default, metadata={"unit": unit, "source": source, "note": note})
 
 
@@ -24,9 +26,9 @@ def _f(default: Any, unit: str, source: str, note: str = "") -> Any:
 class Timing:
     """Sampling and delay of the control loop."""
 
-    control_period: float = _f(1e-3, "s", "design", "T_s; d = t_d / T_s = 50 samples")
-    delay: float = _f(0.05, "s", "paper", "input transport delay t_d on the torque demand")
-    physics_dt: float = _f(
+    control_period: float = figure(1e-3, "s", "design", "T_s; d = t_d / T_s = 50 samples")
+    delay: float = figure(0.05, "s", "paper", "input transport delay t_d on the torque demand")
+    physics_dt: float = figure(
         5e-4, "s", "assumed",
         "MuJoCo semi-implicit Euler step; 2 per control period (see README, speed)")
 
@@ -55,12 +57,12 @@ class Drive:
     recorded in the torque map file, not from here.
     """
 
-    bus_voltage: float = _f(28.0, "V", "design", "aircraft DC bus")
-    phase_inductance: float = _f(5e-4, "H", "assumed", "ironless winding, large magnetic gap")
-    current_bandwidth: float = _f(
+    bus_voltage: float = figure(28.0, "V", "design", "aircraft DC bus")
+    phase_inductance: float = figure(5e-4, "H", "assumed", "ironless winding, large magnetic gap")
+    current_bandwidth: float = figure(
         1000.0, "Hz", "assumed", "closed-loop current (i_q) bandwidth, i_d held at 0")
-    thermal_resistance: float = _f(2.5, "K/W", "assumed", "winding to ambient")
-    ambient_temperature: float = _f(20.0, "degC", "assumed", "also the magnet temperature")
+    thermal_resistance: float = figure(2.5, "K/W", "assumed", "winding to ambient")
+    ambient_temperature: float = figure(20.0, "degC", "assumed", "also the magnet temperature")
 
     def __post_init__(self) -> None:
         check_range("bus_voltage", self.bus_voltage, 1.0, 1000.0, "V")
@@ -91,11 +93,14 @@ def describe(obj: Any, prefix: str = "") -> list[dict[str, Any]]:
 
 
 def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+    """A ValueError naming ``name``, the value and the allowed range unless lo <= value <= hi
+    (finite, a real number)."""
     if not isinstance(value, (int, float)) or not math.isfinite(value) or not lo <= value <= hi:
         raise ValueError(f"{name} = {value!r} {unit} is out of range: allowed {lo:g} to {hi:g} {unit}")
 
 
 def whole_ratio(name: str, value: float, per_name: str, per: float) -> int:
+    """value / per as a whole number, or a ValueError naming both."""
     n = round(value / per)
     if abs(value / per - n) > 1e-6:
         raise ValueError(

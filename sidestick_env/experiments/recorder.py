@@ -26,22 +26,11 @@ import gymnasium as gym
 import numpy as np
 import rerun as rr
 
-from .env import SidestickEnv
-from .episode import PER_ACTUATOR
-from .experiments import recording as rec_
-from .experiments.scene import gimbal
-from .plant import ACTUATORS, AXES
-
-# signal -> (source, key): info at t_k ("state"), info after the step ("step"), the
-# observation at t_k ("obs", index within an axis's 4 values), the action, the reward
-_SOURCES: dict[str, tuple[str, Any]] = {
-    "angle": ("state", "angle"), "rate": ("state", "rate"),
-    "reference": ("state", "reference"), "reference_rate": ("obs", 3),
-    "measured_angle": ("obs", 0), "demand": ("action", None),
-    "applied": ("step", "demand"), "delivered_torque": ("step", "delivered_torque"),
-    "load_torque": ("step", "load_torque"), "actuator_torque": ("step", "actuator_torque"),
-    "i_q": ("step", "i_q"), "temperature": ("step", "temperature"), "reward": ("reward", None),
-}
+from ..base.signals import ACTUATOR, AXIS, BY_NAME, ENV, STATE
+from ..base.units import AXES
+from ..env import SidestickEnv
+from . import recording as rec_
+from .scene import gimbal
 
 
 def _rows(items: list, key: Any, width: int) -> np.ndarray:
@@ -59,7 +48,7 @@ class RerunRecorder(gym.Wrapper):
     viewer), or neither (rerun's current recording, as set by ``rr.init``). ``name`` stands
     for the agent (colour and legend, as a controller's); ``episode_trigger(i)`` picks the
     episodes to record (default all); ``signals`` as in
-    :func:`~sidestick_env.experiments.recording.record` (``None``: all 13). ``blueprint``:
+    :func:`~sidestick_env.experiments.recording.record` (``None``: every declared signal). ``blueprint``:
     send the default layout, showing one episode: to a file once, at :meth:`close`, for the
     last recorded episode; to a stream (a viewer) at each recorded episode, for that one.
     """
@@ -75,10 +64,11 @@ class RerunRecorder(gym.Wrapper):
             raise ValueError("RerunRecorder: give a path or a recording, not both")
         if int(flush_every) < 1:
             raise ValueError(f"flush_every = {flush_every}: must be >= 1 step")
-        names = list(_SOURCES) if signals is None else list(signals)
-        unknown = [s for s in names if s not in _SOURCES]
+        names = list(BY_NAME) if signals is None else list(signals)
+        names = [n for n in names if n != "time"]
+        unknown = [s for s in names if s not in BY_NAME]
         if unknown:
-            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(_SOURCES)}")
+            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(BY_NAME)}")
         self._owned = path is not None
         if path is not None:
             self.recording = rec_.open_file(path, name=f"{name} on Sidestick-v0")
@@ -116,10 +106,9 @@ class RerunRecorder(gym.Wrapper):
     def step(self, action):
         out = self.env.step(action)   # (obs, reward, terminated, truncated, info)
         if self._on:
-            # the step before (state at t_k), a copy of the action, the step's outcome
+            # the step before (state at t_k), the step's outcome
             buf = self._buf
-            buf.append((self._prev, action.tolist() if type(action) is np.ndarray
-                        else list(action), out))
+            buf.append((self._prev, out))
             self._prev = out
             if len(buf) >= self.flush_every:
                 self._flush()
@@ -148,21 +137,21 @@ class RerunRecorder(gym.Wrapper):
         if self._run is None:
             self._start(base)
         ax = [AXES.index(a) for a in base.axes]
-        states = [b[0][4] for b in self._buf]
-        steps = [b[2][4] for b in self._buf]
+        states = [b[0][4] for b in self._buf]   # info at t_k
+        steps = [b[1][4] for b in self._buf]    # info after the period
+        n = len(self._buf)
         values = {}
         for s in self._run.series:
-            source, key = _SOURCES[s.name]
-            if source == "state" or source == "step":
-                width = len(ACTUATORS) if s.columns == ACTUATORS else len(AXES)
-                rows = _rows(states if source == "state" else steps, key, width)
-                v = rows if s.columns == ACTUATORS else rows[:, ax]
-            elif source == "obs":
-                v = _rows([b[0] for b in self._buf], 0, 4 * len(ax))[:, key::4]
-            elif source == "action":
-                v = _rows(self._buf, 1, len(ax))
+            sig = s.signal
+            if sig.source == ENV:   # the reward
+                v = np.fromiter((b[1][1] for b in self._buf), np.float64, n)
             else:
-                v = np.fromiter((b[2][1] for b in self._buf), np.float64, len(self._buf))
+                infos = states if sig.at == STATE else steps
+                if sig.per in (AXIS, ACTUATOR):
+                    rows = _rows(infos, sig.name, len(sig.columns))
+                    v = rows[:, ax] if sig.per == AXIS else rows
+                else:
+                    v = np.fromiter(map(operator.itemgetter(sig.name), infos), np.float64, n)
             values[s] = v
         time = np.fromiter(map(operator.itemgetter("time"), states), np.float64, len(states))
         angles = _rows(states, "angle", len(AXES))
@@ -173,9 +162,8 @@ class RerunRecorder(gym.Wrapper):
         """Static data of a newly recorded episode, and its layout."""
         scenario = base.realized_scenario
         axes = tuple(base.axes)
-        series = tuple(rec_.Series(n, ACTUATORS if n in PER_ACTUATOR
-                                   else ("",) if n == "reward" else axes)
-                       for n in self.signals)
+        series = tuple(rec_.Series(BY_NAME[n], axes if BY_NAME[n].per == AXIS
+                                   else BY_NAME[n].columns) for n in self.signals)
         path = rec_.run_path(scenario.name, self.name, f"episode_{self.episode:04d}")
         self._run = rec_.Run(path, self.name, series)
         rec = self.recording
@@ -191,6 +179,6 @@ class RerunRecorder(gym.Wrapper):
             self._about = scenario
             rec_.log_about(rec, scenario.name, [(f"{self.name}, from episode {self.episode}", {
                 "policy": self.name, "seed": self._seed, "policy_params": {},
-                "scenario_figures": scenario.summary(), "assumptions": base.assumptions()})])
+                "assumptions": base.assumptions()}, scenario)])
         if self.blueprint and not self._owned:
             rec.send_blueprint(rec_.blueprint(self._last))

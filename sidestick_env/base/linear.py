@@ -9,13 +9,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 import scipy.linalg
 
 from .params import check_range, whole_ratio
+
+if TYPE_CHECKING:
+    import control
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +42,7 @@ class DiscreteModel(NamedTuple):
 
 @dataclass(frozen=True)
 class PlantModel:
-    """Nominal model of one axis, SI units."""
+    """Nominal model of one axis, SI units (what a controller is reset with)."""
 
     J: float              # inertia about the axis, kg m^2
     B: float              # viscous damping, N m s/rad
@@ -62,11 +64,6 @@ class PlantModel:
         """Delay in control periods."""
         return whole_ratio("delay", self.delay, "dt", self.dt)
 
-    @property
-    def time_constant(self) -> float:
-        """Mechanical time constant J / B, s (infinite without damping)."""
-        return self.J / self.B if self.B > 0 else float("inf")
-
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(A, B_u, C) of the continuous model, eq. 16."""
         a = np.array([[0.0, 1.0], [0.0, -self.B / self.J]])
@@ -74,8 +71,10 @@ class PlantModel:
         c = np.array([[1.0, 0.0]])
         return a, b, c
 
-    def continuous(self) -> control.StateSpace:
+    def continuous(self) -> "control.StateSpace":
         """The delay-free continuous state space (the delay is e^{-t_d s} on the input)."""
+        import control   # ~1.5 s to import: only when asked for
+
         a, b, c = self.matrices()
         return control.ss(a, b, c, [[0.0]])
 

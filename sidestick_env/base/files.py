@@ -1,15 +1,42 @@
-"""Where the packaged data live: ``assets/`` beside the package in a checkout, inside it when
-installed from a wheel."""
+"""Files: JSON read and written with errors that name the file, and output paths checked before
+any simulation runs."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
-_HERE = Path(__file__).resolve().parent
-ASSETS = _HERE / "assets" if (_HERE / "assets").is_dir() else _HERE.parent / "assets"
-MJCF = ASSETS / "sidestick.xml"
-TORQUE_MAP = ASSETS / "torque_map.json"
-REFERENCE_DESIGN = ASSETS / "designs" / "reference.json"
+
+def read(path: str | Path, what: str) -> Any:
+    """The parsed content of ``path``; ``what`` names the kind of file in the errors."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} file {path} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{what} file {path} is not valid JSON: {exc}") from None
+
+
+def jsonable(obj: Any) -> Any:
+    """``json.dumps(default=...)`` for numpy arrays and scalars, tuples and anything else."""
+    import numpy as np
+
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    if isinstance(obj, tuple):
+        return list(obj)
+    return str(obj)
+
+
+def write(path: str | Path, payload: Any, indent: int | None = None) -> Path:
+    """Write ``payload`` as JSON (numpy values converted), return the path."""
+    path = Path(path)
+    path.write_text(json.dumps(payload, indent=indent, default=jsonable) + "\n")
+    return path
 
 
 def check_writable(path: str | Path, what: str = "output") -> Path:

@@ -1,10 +1,17 @@
-"""Plain-text tables for the terminal."""
+"""Plain-text tables for the terminal, and numbers as they are printed."""
 
 from __future__ import annotations
 
 from typing import Any, Iterable, Sequence
 
-from .metrics import METRICS, fmt
+
+def fmt(value: Any) -> str:
+    """A number as printed: None as a dash, floats to four significant figures."""
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
 
 
 def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
@@ -17,14 +24,8 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def metrics_table(columns: dict[str, dict[str, Any]], keys: Sequence[str] | None = None) -> str:
-    """One row per metric, one column per run (name -> metrics dict)."""
-    keys = keys or list(METRICS)
-    rows = [[METRICS[k][0], METRICS[k][1]] + [columns[c].get(k) for c in columns] for k in keys]
-    return table(["metric", "unit", *columns], rows)
-
-
 def assumptions_table(rows: list[dict[str, Any]]) -> str:
+    """The rows of :func:`~.params.describe` (figure, value, unit, source, note)."""
     return table(["figure", "value", "unit", "source", "note"],
                  [[r["name"], fmt(r["value"]) if not isinstance(r["value"], str) else r["value"],
                    r["unit"], r["source"], r["note"]] for r in rows])

@@ -1,0 +1,119 @@
+"""The declared table of signals: every quantity a run records, named once.
+
+Each :class:`Signal` says what a quantity is: its name, unit, shape (one value, one per axis in
+the order of :data:`~.units.AXES`, or one per actuator in the order of
+:data:`~.units.ACTUATORS`), when it is sampled, what it means, and how a recording draws it.
+From :data:`SIGNALS` come the simulation's step record, the env's ``info``, a Trajectory's
+columns and JSON, the rerun series and the tables in the docs (:func:`markdown`).
+
+**Adding a signal** is one row in :data:`SIGNALS` plus, for a simulation signal, the attribute of
+that name that :class:`~sidestick_env.sim.Simulation` sets each step (a test checks that every
+row has one). A policy declares its own telemetry the same way (``telemetry_signals``).
+
+Sample k of a run is the control period [t_k, t_k + T_s): a ``STATE`` signal is the value at t_k,
+a ``PERIOD`` signal what happened during the period (the action, the delayed torque, currents).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Iterable
+
+from .units import ACTUATORS, AXES
+
+ONE, AXIS, ACTUATOR = "one", "axis", "actuator"     # shape: a value, one per axis, per actuator
+STATE, PERIOD = "state", "period"                   # sampled at t_k, or over [t_k, t_k + T_s)
+SIM, ENV = "sim", "env"                             # set by the simulation, or by the env
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One recorded quantity, SI units; ``group``/``role``/``line``/``shown`` place it in the
+    recordings (view, shade of the run's colour, line width, visible by default) and
+    ``logged`` puts it in a recording by default."""
+
+    name: str
+    unit: str
+    per: str = ONE
+    description: str = ""
+    at: str = PERIOD
+    group: str | None = None     # None: recorded, drawn in no view
+    role: str = "base"           # base, ref, light or dark
+    line: float = 1.5
+    shown: bool = True
+    logged: bool = False
+    source: str = SIM
+
+    def __post_init__(self) -> None:
+        if self.per not in (ONE, AXIS, ACTUATOR):
+            raise ValueError(f"signal {self.name!r}: per = {self.per!r}, allowed "
+                             f"{ONE!r}, {AXIS!r} or {ACTUATOR!r}")
+        if self.at not in (STATE, PERIOD):
+            raise ValueError(f"signal {self.name!r}: at = {self.at!r}, allowed {STATE!r} or "
+                             f"{PERIOD!r}")
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Labels of its values: the axes, the actuators, or ``("",)`` for one value."""
+        return {ONE: ("",), AXIS: AXES, ACTUATOR: ACTUATORS}[self.per]
+
+    def row(self) -> dict[str, Any]:
+        """JSON-ready description (what a Trajectory's meta carries)."""
+        return asdict(self)
+
+    @classmethod
+    def from_row(cls, row: dict[str, Any]) -> "Signal":
+        return cls(**{k: v for k, v in row.items() if k in cls.__dataclass_fields__})
+
+
+S = Signal
+SIGNALS: tuple[Signal, ...] = (
+    S("time", "s", ONE, "simulated time t_k at the start of the period", STATE),
+    S("angle", "rad", AXIS, "true joint angle (MJCF joints `pitch`, `roll`)", STATE,
+      "position", line=2.0, logged=True),
+    S("rate", "rad/s", AXIS, "true joint angular rate", STATE, "rate", line=2.0),
+    S("measured_angle", "rad", AXIS, "angle as the sensor reads it, the scenario's noise "
+      "added (observed)", STATE, "position", "light", 1.0, shown=False),
+    S("measured_rate", "rad/s", AXIS, "rate as the sensor reads it (observed)", STATE, "rate",
+      "light", 1.0, shown=False),
+    S("reference", "rad", AXIS, "reference angle r(t) (observed)", STATE, "position", "ref",
+      1.0, logged=True),
+    S("reference_rate", "rad/s", AXIS, "reference rate dr/dt (observed)", STATE, "rate", "ref",
+      1.0),
+    S("demand", "N m", AXIS, "torque demand the policy sent (the action), before saturation",
+      group="torque", logged=True),
+    S("applied", "N m", AXIS, "the saturated demand leaving the t_d delay line, shared by the "
+      "axis's two actuators", group="torque", role="light", line=1.0, shown=False),
+    S("delivered_torque", "N m", AXIS, "torque the axis's two actuators delivered, period mean "
+      "(MJCF motors)", group="torque", role="dark", line=2.0, logged=True),
+    S("load_torque", "N m", AXIS, "external load torque on the joint, opposing positive motion",
+      group="torque", role="ref", line=1.0, logged=True),
+    S("actuator_torque", "N m", ACTUATOR, "torque of each actuator, period mean",
+      group="torque", role="light", line=1.0, shown=False),
+    S("i_q", "A", ACTUATOR, "q-axis current of each actuator, period mean", group="current",
+      logged=True),
+    S("temperature", "degC", ACTUATOR, "winding temperature of each actuator at the end of the "
+      "period", group="temperature", logged=True),
+    S("saturated", "", ONE, "1 if the demand exceeded the axis torque limit (saturated), else 0"),
+    S("saturation_count", "periods", ONE, "periods saturated so far this episode"),
+    S("current_limited", "periods", ONE, "actuator periods limited to rated current so far"),
+    S("voltage_limited", "periods", ONE, "actuator periods limited by the bus voltage so far"),
+    S("reward", "rad^2", ONE, "-sum over the controlled axes of (r - theta)^2 after the period",
+      group="reward", source=ENV),
+)
+del S
+BY_NAME: dict[str, Signal] = {s.name: s for s in SIGNALS}
+SIMULATED: tuple[Signal, ...] = tuple(s for s in SIGNALS if s.source == SIM)
+
+# What a policy observes of each controlled axis, in this order (``obs[4 i + j]``).
+OBSERVATION: tuple[str, ...] = ("measured_angle", "measured_rate", "reference", "reference_rate")
+
+
+def markdown(signals: Iterable[Signal], shape: bool = True) -> str:
+    """A markdown table of signals (name, unit, shape, when, description), for docstrings."""
+    rows = ["| name | unit | shape | when | description |", "|---|---|---|---|---|"]
+    for s in signals:
+        per = {ONE: "1", AXIS: "per axis", ACTUATOR: "per actuator"}[s.per] if shape else ""
+        when = "at t_k" if s.at == STATE else "over the period"
+        rows.append(f"| `{s.name}` | {s.unit or '-'} | {per} | {when} | {s.description} |")
+    return "\n".join(rows)

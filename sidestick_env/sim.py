@@ -1,0 +1,190 @@
+"""The simulation core: the plant under a scenario, one control period per step, no gymnasium.
+
+:class:`Simulation` holds the plant (MuJoCo gimbal, PMSM actuators, input delay), the
+scenario's schedule (references and loads per period) and the sensor noise. :meth:`reset`
+realizes the scenario (for ``random``: a draw from the given generator) and rebuilds the MuJoCo
+model only when the true plant changes; :meth:`step` advances one control period. After either,
+the attributes named after the simulated :data:`~sidestick_env.base.signals.SIGNALS` hold the
+state at t_k and what the last period did (per axis in the order pitch, roll; per actuator
+pitch_a, pitch_b, roll_a, roll_b), and :meth:`record` returns them in the table's order.
+
+The gymnasium env (:mod:`.env`) is a thin wrapper around it.
+
+May import: base, magnetics, plant, scenarios.
+"""
+
+from __future__ import annotations
+
+import operator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .base.assets import MJCF, TORQUE_MAP
+from .base.linear import PlantModel
+from .base.params import Drive, Timing, describe
+from .base.signals import SIMULATED
+from .base.units import AXES
+from .magnetics.torque_map import TorqueMap
+from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
+from .scenarios import Scenario
+
+_NO_NOISE = (0.0, 0.0, 0.0, 0.0)
+NAMES = tuple(s.name for s in SIMULATED)   # the record's order
+_RECORD = operator.attrgetter(*NAMES)
+
+
+class Simulation:
+    """The plant under ``scenario``; see the module docstring.
+
+    ``torque_map`` is a :class:`TorqueMap`, a path to one, or ``None`` for the packaged map of
+    the reference design; ``drive`` the PMSM drive figures (``None``: the defaults);
+    ``ideal_current_loop`` makes i_q follow its reference at once; ``mjcf`` another model file.
+    """
+
+    def __init__(self, scenario: Scenario, timing: Timing = Timing(),
+                 torque_map: str | Path | TorqueMap | None = None, drive: Drive | None = None,
+                 ideal_current_loop: bool = False, mjcf: str | Path | None = None):
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario must be a Scenario, not {scenario!r} (names are looked "
+                            f"up by sidestick_env.get_scenario)")
+        self.scenario = scenario
+        self.timing = timing
+        if torque_map is None or isinstance(torque_map, (str, Path)):
+            torque_map = TorqueMap.load(torque_map or TORQUE_MAP)
+        self.torque_map = torque_map
+        self.drive = drive or Drive()
+        self.ideal_current_loop = bool(ideal_current_loop)
+        self.mjcf = Path(mjcf) if mjcf is not None else MJCF
+        self.axes = scenario.axes
+        self.n_steps = round(scenario.duration / timing.control_period)
+        self.torque_limit = axis_torque_limit(torque_map)
+        self.plant: Plant | None = None
+        self.realized: Scenario | None = None
+        self._truth: dict[str, tuple[float, float]] | None = None
+        if scenario.randomize is None:
+            self._build(scenario)
+        self.k = -1
+
+    # --- episode -------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start an episode: realize the scenario with ``rng`` (then draw the noise from it)."""
+        scenario = self.scenario.realize(rng)
+        self._build(scenario)
+        self.plant.reset()
+        noise = scenario.noise
+        if noise.angle > 0 or noise.rate > 0:
+            z = rng.standard_normal((self.n_steps + 1, 2 * len(AXES)))
+            z[:, 0::2] *= noise.angle
+            z[:, 1::2] *= noise.rate
+            self._noise = z.tolist()
+        else:
+            self._noise = None
+        self.k = 0
+        self.demand = (0.0, 0.0)
+        self.saturated = False
+        self._update()
+
+    def step(self, u_pitch: float, u_roll: float) -> None:
+        """One control period under the torque demands (N m) of both axes (0 for an axis the
+        scenario does not control)."""
+        plant = self.plant
+        before = plant.saturated
+        load = self._load[self.k]
+        plant.step(u_pitch, u_roll, load[0], load[1])
+        self.k += 1
+        self.demand = (u_pitch, u_roll)
+        self.saturated = plant.saturated > before
+        self._update()
+
+    @property
+    def done(self) -> bool:
+        """The scenario's duration has elapsed."""
+        return self.k >= self.n_steps
+
+    def _update(self) -> None:
+        """The signal attributes after a reset or a step."""
+        k, p = self.k, self.plant
+        a0, a1, a2, a3 = p.actuators
+        ref = self._ref[k]
+        nz = self._noise[k] if self._noise is not None else _NO_NOISE
+        self.time = k * self.timing.control_period
+        self.angle = angle = p.angles
+        self.rate = rate = p.rates
+        self.measured_angle = (angle[0] + nz[0], angle[1] + nz[2])
+        self.measured_rate = (rate[0] + nz[1], rate[1] + nz[3])
+        self.reference = (ref[0], ref[2])
+        self.reference_rate = (ref[1], ref[3])
+        self.applied = p.applied
+        self.delivered_torque = (a0.torque + a1.torque, a2.torque + a3.torque)
+        self.load_torque = self._load[k - 1 if k else 0]
+        self.actuator_torque = (a0.torque, a1.torque, a2.torque, a3.torque)
+        self.i_q = (a0.i_mean, a1.i_mean, a2.i_mean, a3.i_mean)
+        self.temperature = (a0.temperature, a1.temperature, a2.temperature, a3.temperature)
+        self.saturation_count = p.saturated
+        self.current_limited = (a0.current_limited + a1.current_limited + a2.current_limited
+                                + a3.current_limited)
+        self.voltage_limited = (a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
+                                + a3.voltage_limited)
+
+    def record(self) -> tuple:
+        """The simulated signals now, in the order of the table (a float, or a tuple per axis
+        or per actuator, each)."""
+        return _RECORD(self)
+
+    # --- construction --------------------------------------------------------------------
+    def _build(self, scenario: Scenario) -> None:
+        if self.plant is None or self.plant.changes != scenario.plant:
+            self.plant = Plant(scenario.plant, self.timing, self.torque_map, self.drive,
+                               self.ideal_current_loop, self.mjcf)
+            self._truth = None
+        self.realized = scenario
+        t = np.arange(self.n_steps + 1) * self.timing.control_period
+        s = scenario.sample(t)
+        # per step k: (pitch ref, pitch ref rate, roll ref, roll ref rate) and (pitch, roll) load
+        self._ref = np.stack([s[f"{a}_{x}"] for a in AXES for x in ("ref", "ref_rate")],
+                             axis=1).tolist()
+        self._load = [tuple(x) for x in np.stack([s[f"{a}_load"] for a in AXES], axis=1).tolist()]
+
+    # --- models --------------------------------------------------------------------------
+    def nominal_model(self, axis: str) -> PlantModel:
+        """Nominal model of an axis: J and B of the MJCF hands-off, from MuJoCo."""
+        if axis not in AXES:
+            raise ValueError(f"axis = {axis!r}: allowed {AXES}")
+        j, b = nominal_parameters(str(self.mjcf))[axis]
+        return PlantModel(J=j, B=b, delay=self.timing.delay, dt=self.timing.control_period,
+                          torque_limit=self.torque_limit, axis=axis)
+
+    def true_model(self, axis: str) -> PlantModel:
+        """The true plant of this episode as a PlantModel (J and B of the compiled, changed MJCF
+        at the centre): for oracle studies only; a real controller does not know it."""
+        nominal = self.nominal_model(axis)
+        if self.plant is None:
+            raise RuntimeError("call reset() first: the random scenario draws its plant there")
+        if self._truth is None:
+            self._truth = inertia_and_damping(self.plant.model)
+        j, b = self._truth[axis]
+        return PlantModel(J=j, B=b, delay=nominal.delay, dt=nominal.dt,
+                          torque_limit=nominal.torque_limit, axis=axis)
+
+    def assumptions(self) -> list[dict[str, Any]]:
+        """Every assumed figure that shapes this simulation's results."""
+        rows = describe(self.timing, "timing.") + describe(self.drive, "drive.")
+        tm = self.torque_map
+        rows += [
+            {"name": "torque_map", "value": tm.method, "unit": "", "source": "design",
+             "note": f"Kt_nom {tm.kt_nominal:.4f} N m/A, ripple +-{100 * tm.ripple:.2f} %, "
+                     f"rated {tm.rated_current:.3f} A ({tm.version})"},
+            {"name": "torque_limit", "value": self.torque_limit, "unit": "N m",
+             "source": "design", "note": "per axis: two actuators at rated current"},
+            {"name": "ideal_current_loop", "value": self.ideal_current_loop, "unit": "",
+             "source": "assumed", "note": ""},
+        ]
+        for axis in AXES:
+            j, b = nominal_parameters(str(self.mjcf))[axis]
+            rows.append({"name": f"nominal.{axis}.J", "value": j, "unit": "kg m^2",
+                         "source": "assumed", "note": "MJCF masses, hands-off, from MuJoCo"})
+            rows.append({"name": f"nominal.{axis}.B", "value": b, "unit": "N m s/rad",
+                         "source": "design", "note": "MJCF joint damping"})
+        return rows
