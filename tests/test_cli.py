@@ -2,7 +2,9 @@
 
 import json
 
+from sidestick_env import Trajectory
 from sidestick_env.cli import main
+from sidestick_env.experiments import metrics
 
 
 def test_run_prints_metrics_and_assumptions_and_writes_json(tmp_path, capsys):
@@ -15,8 +17,9 @@ def test_run_prints_metrics_and_assumptions_and_writes_json(tmp_path, capsys):
                    "max |u|", "timing.delay", "assumed"):
         assert needle in text, needle
     data = json.loads(out.read_text())
-    assert data["metrics"]["pitch"]["rms_bound"] > 22.0
-    assert len(data["signals"]["angle"]) == 1000
+    traj = Trajectory.from_dict(data)     # the file holds the run and its scenario...
+    assert len(traj) == 1000 and traj.scenario.name == "nominal_step"
+    assert data["metrics"]["pitch"] == metrics.compute(traj)   # ...and the metrics of that run
 
 
 def test_scenarios_lists_every_scenario(capsys):

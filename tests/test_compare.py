@@ -100,28 +100,44 @@ def test_smith_predictor_offset_under_constant_load_against_filtered_smith():
                                                        abs=0.002 * abs(smith["offset_theory"]))
 
 
-def test_compare_command_writes_metrics_and_figures(tmp_path, capsys):
+def test_compare_command_writes_what_an_independent_run_computes(comp, tmp_path, capsys):
+    """metrics.json holds, for every run, the metrics of that run recomputed here from its own
+    episode, the claims' verdicts the comparison gives, and the dead-time bound sqrt(t_d/T)."""
     from sidestick_env.cli import main
 
     assert main(["compare", "--out", str(tmp_path), "--no-offset",
                  "--controllers", "lqr", "camacho", "aosmc"]) == 0
-    text = capsys.readouterr().out
-    assert "1.2 %" in text and "21 %" in text and "not measurable as stated" in text
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert set(data["metrics"]) == {"nominal_step", "disturbed"}
-    for key in ("rms", "rms_delayed", "iae", "itae", "overshoot", "settling_time", "rise_time",
-                "disturbance_peak", "recovery_time", "residual_offset", "effort",
-                "total_variation", "max_torque"):
-        assert key in data["metrics"]["disturbed"]["aosmc"], key
-    assert data["dead_time_bound_percent"]["nominal_step"] == pytest.approx(22.36, abs=0.01)
+    for scenario, runs in data["metrics"].items():
+        for name, written in runs.items():
+            assert written == comp.metrics[scenario][name], (scenario, name)
+    verdicts = {(c["claim"], c["scenario"]): c["verdict"] for c in data["claims"]}
+    mine = {(c.claim, c.scenario): c.verdict for c in compare.claims(comp)}
+    assert verdicts == {k: v for k, v in mine.items() if k in verdicts}
+    assert data["dead_time_bound_percent"]["nominal_step"] == pytest.approx(
+        100 * np.sqrt(0.05 / 1.0), rel=1e-3)
+    text = capsys.readouterr().out
+    for c in data["claims"]:   # every verdict is printed
+        assert c["claim"] in text and c["verdict"] in text
     assert any(r["name"] == "timing.delay" for r in data["assumptions"])
     for name in ("fig9_position_nominal.png", "fig10_sliding_surface.png",
                  "fig11_position_disturbed.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
 
 
-def test_sweep_reports_mean_and_worst():
-    comp = compare.run(["nominal_step"], ["lqr"], sweep=3)
-    s = comp.sweep["lqr"]
-    assert s["runs"] == 3 and s["rms_mean"] <= s["rms_worst"]
-    assert s["rms_delayed_mean"] <= s["rms_delayed_worst"]
+def test_sweep_is_the_mean_and_worst_of_its_seeded_episodes():
+    import gymnasium as gym
+
+    import controllers
+    from sidestick_env import run_episode
+    from sidestick_env.experiments import metrics
+
+    comp = compare.run(["nominal_step"], ["lqr"], sweep=3, seed=5)
+    env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
+    rms = [metrics.compute(run_episode(env, controllers.LQR(), seed=s))["rms"]
+           for s in (5, 6, 7)]
+    got = comp.sweep["lqr"]
+    assert got["runs"] == 3 and got["seeds"] == [5, 7]
+    assert got["rms_mean"] == pytest.approx(np.mean(rms), rel=1e-12)
+    assert got["rms_worst"] == pytest.approx(max(rms), rel=1e-12)

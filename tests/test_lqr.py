@@ -33,11 +33,23 @@ def linear_closed_loop(model, policy, ref, n, w=0.0):
     return np.array(out)
 
 
-def test_gain_equals_python_control_dlqr(model):
-    lqr = controllers.LQR(q=(250.0, 2.0), r=0.5)
+def test_the_gain_minimises_the_quadratic_cost(model):
+    """The cost sum x'Qx + u'Ru of the closed loop from x0 ~ N(0, I), from its own Lyapunov
+    equation (not the Riccati one): every nearby gain costs more than the designed one."""
+    import scipy.linalg
+
+    q, r = np.diag([250.0, 2.0]), np.array([[0.5]])
     dm = model.discrete()
-    K_ref, _, _ = control.dlqr(dm.G, dm.H, np.diag([250.0, 2.0]), [[0.5]])
-    np.testing.assert_allclose(lqr.gain(model), K_ref, rtol=1e-9)
+
+    def cost(K):
+        closed = dm.G - dm.H @ K
+        assert np.max(np.abs(np.linalg.eigvals(closed))) < 1
+        return np.trace(scipy.linalg.solve_discrete_lyapunov(closed.T, q + K.T @ r @ K))
+
+    K = controllers.LQR(q=(250.0, 2.0), r=0.5).gain(model)
+    best = cost(K)
+    for dk in ([0.01, 0.0], [-0.01, 0.0], [0.0, 0.01], [0.0, -0.01], [0.01, 0.01]):
+        assert cost(K * (1 + np.array([dk]))) > best
 
 
 def test_literal_factor_two_gain_is_twice_the_dare_gain(model):

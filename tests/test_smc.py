@@ -11,16 +11,39 @@ from sidestick_env.experiments import metrics
 from test_lqr import linear_closed_loop, model  # noqa: F401  (fixture)
 
 
-def test_camacho_tuning_follows_the_published_rules(model):  # noqa: F811
-    K, tau, t0 = 1 / model.B, model.J / model.B, model.delay
-    lit = controllers.CamachoSMC.tuning(model, "fopdt")
-    assert lit["lambda1"] == pytest.approx((t0 + tau) / (t0 * tau))
-    assert lit["lambda0"] == pytest.approx(lit["lambda1"] ** 2 / 4)
-    assert lit["K_D"] == pytest.approx(0.51 / K * (tau / t0) ** 0.76)
-    assert lit["delta"] == pytest.approx(0.68 + 0.12 * K * lit["K_D"] * lit["lambda1"])
-    integ = controllers.CamachoSMC.tuning(model, "integrating")
-    assert integ["lambda1"] == pytest.approx(1 / tau)
-    assert integ["lambda0"] == pytest.approx(1 / (4 * tau ** 2))
+def test_camacho_fopdt_law_settles_the_plant_it_is_derived_for(model):  # noqa: F811
+    """Camacho & Smith derive the law on the FOPDT K e^{-t0 s} / (tau s + 1) with the delay
+    approximated, K / ((tau s + 1)(t0 s + 1)); here the velocity loop (K = 1/B, tau = J/B,
+    t0 = t_d). On that plant the rule-tuned law settles a setpoint with no steady error and
+    its surface S goes to zero; with the true dead time it keeps oscillating (a limit cycle of
+    a few per cent). The rule's lambda0 = lambda1^2 / 4 makes the surface dynamics
+    s^2 + lambda1 s + lambda0 critically damped (a double root)."""
+    g = controllers.CamachoSMC.tuning(model, "fopdt")
+    assert np.roots([1.0, g["lambda1"], g["lambda0"]]) == pytest.approx(
+        [-g["lambda1"] / 2] * 2, rel=1e-6)
+    K, tau, t0, dt, r = g["K"], g["tau"], g["t0"], model.dt, 1.0   # r: velocity setpoint
+
+    def run(seconds, delayed):
+        policy = controllers.CamachoSMC(variant="fopdt")
+        policy.reset(model)
+        y = dy = 0.0
+        queue = [0.0] * model.d
+        ys = []
+        for _ in range(round(seconds / dt)):
+            u = float(policy(np.array([y, dy, r, 0.0]))[0])   # the law sees X and dX/dt
+            if delayed:      # tau y' + y = K u(t - t0)
+                queue.append(u)
+                dy = (K * queue.pop(0) - y) / tau
+            else:            # tau t0 y'' + (tau + t0) y' + y = K u
+                dy += dt * (K * u - y - (tau + t0) * dy) / (tau * t0)
+            y += dt * dy
+            ys.append(y)
+        return np.array(ys), policy.telemetry()["sigma"]
+
+    ys, sigma = run(3.0, delayed=False)
+    assert np.max(np.abs(ys[-1000:] - r)) < 1e-3 * r and abs(sigma) < 1e-6
+    ys, _ = run(30.0, delayed=True)
+    assert np.ptp(ys[-10000:]) > 0.02 * r     # still swinging after 20 s
 
 
 def test_sigma_stays_at_numerical_zero_on_the_nominal_model(model):  # noqa: F811

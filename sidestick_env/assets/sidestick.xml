@@ -121,14 +121,4 @@
     <motor name="roll_b" joint="roll"/>
   </actuator>
 
-  <sensor>
-    <jointpos name="pitch_pos" joint="pitch"/>
-    <jointpos name="roll_pos" joint="roll"/>
-    <jointvel name="pitch_vel" joint="pitch"/>
-    <jointvel name="roll_vel" joint="roll"/>
-    <actuatorfrc name="pitch_a_frc" actuator="pitch_a"/>
-    <actuatorfrc name="pitch_b_frc" actuator="pitch_b"/>
-    <actuatorfrc name="roll_a_frc" actuator="roll_a"/>
-    <actuatorfrc name="roll_b_frc" actuator="roll_b"/>
-  </sensor>
 </mujoco>

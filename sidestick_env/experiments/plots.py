@@ -16,23 +16,24 @@ from .colors import hex_color  # noqa: E402
 
 
 def _position(ax, comp, scenario: str, title: str) -> None:
+    """Angle of the first controlled axis of each run against the realized reference."""
     first = comp.runs[(scenario, comp.controllers[0])]
-    sc = first.scenario
+    sc, axis = first.scenario, first.axes[0]
     t = first.time
     ref = first["reference"][:, 0]
-    delayed, _ = sc.references["pitch"].sample(t - first.meta["delay"])
+    delayed, _ = sc.references[axis].sample(t - first.meta["delay"])
     ax.plot(t, ref / DEG, "k-", lw=1.0, label="reference r(t)")
     ax.plot(t, delayed / DEG, "k:", lw=1.0, label="r(t - t_d)")
     for c in comp.controllers:
         traj = comp.runs[(scenario, c)]
         ax.plot(traj.time, traj["angle"][:, 0] / DEG, color=hex_color(c), lw=1.4, label=c)
-    load = sc.loads.get("pitch")
+    load = sc.loads.get(axis)
     if load is not None:
         ax.axvline(load.time, color="0.5", ls="--", lw=0.8)
         ax.text(load.time, ax.get_ylim()[0], f" load {load.magnitude:g} N m", color="0.4",
                 va="bottom", fontsize=8)
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("pitch angle (deg)")
+    ax.set_ylabel(f"{axis} angle (deg)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
@@ -43,7 +44,8 @@ def _torque(ax, comp, scenario: str) -> None:
         traj = comp.runs[(scenario, c)]
         ax.plot(traj.time, traj["delivered_torque"][:, 0], color=hex_color(c), lw=1.0, label=c)
     ax.set_xlabel("time t (s)")
-    ax.set_ylabel("delivered torque (N m)")
+    ax.set_ylabel(f"{comp.runs[(scenario, comp.controllers[0])].axes[0]} delivered torque "
+                  f"(N m)")
     ax.grid(alpha=0.3)
 
 
