@@ -23,9 +23,9 @@ from .base.signals import BY_NAME, OBSERVATION, SIMULATED, markdown
 from .base.units import AXES
 from .magnetics.torque_map import TorqueMap
 from .scenarios import Scenario, get_scenario
-from .sim import NAMES, Simulation
+from .sim import Simulation
 
-_OBSERVE = operator.attrgetter(*OBSERVATION)
+_OBSERVE = operator.itemgetter(*OBSERVATION)
 
 
 def _indent(text: str) -> str:
@@ -122,7 +122,7 @@ class SidestickEnv(gym.Env):
         self.action_space = gym.spaces.Box(-lim, lim, (n,), np.float64)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(OBSERVATION) * n,),
                                                 np.float64)
-        self.last_record: tuple | None = None   # the simulation's record behind the last info
+
 
     # --- what the simulation knows -------------------------------------------------------
     scenario = property(lambda self: self.sim.scenario, doc="The scenario (template).")
@@ -181,7 +181,8 @@ class SidestickEnv(gym.Env):
                                f"the episode ended at {self.scenario.duration} s: call reset()")
         u = self._check_action(action)
         sim.step(u[0], u[1])
-        angles, ref = sim.angle, sim.reference
+        values = sim.values
+        angles, ref = values["angle"], values["reference"]
         reward = 0.0
         for i in self._ax:
             e = ref[i] - angles[i]
@@ -212,12 +213,11 @@ class SidestickEnv(gym.Env):
         return u
 
     def _observation(self) -> np.ndarray:
-        values = _OBSERVE(self.sim)
+        values = _OBSERVE(self.sim.values)
         return np.array([v[i] for i in self._ax for v in values])
 
     def _info(self) -> dict[str, Any]:
-        self.last_record = record = self.sim.record()
-        return dict(zip(NAMES, record))
+        return dict(self.sim.values)   # a copy: what the user does to it stays theirs
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -4,9 +4,10 @@
 scenario's schedule (references and loads per period) and the sensor noise. :meth:`reset`
 realizes the scenario (for ``random``: a draw from the given generator) and rebuilds the MuJoCo
 model only when the true plant changes; :meth:`step` advances one control period. After either,
-the attributes named after the simulated :data:`~sidestick_env.base.signals.SIGNALS` hold the
-state at t_k and what the last period did (per axis in the order pitch, roll; per actuator
-pitch_a, pitch_b, roll_a, roll_b), and :meth:`record` returns them in the table's order.
+:attr:`~Simulation.values` maps every simulated signal of
+:data:`~sidestick_env.base.signals.SIGNALS` to its value: the state at t_k and what the last
+period did (a float, or a tuple per axis in the order pitch, roll, or per actuator in the order
+pitch_a, pitch_b, roll_a, roll_b). A new dict each time: keep it, it does not change.
 
 The gymnasium env (:mod:`.env`) is a thin wrapper around it.
 
@@ -15,7 +16,6 @@ May import: base, magnetics, plant, scenarios.
 
 from __future__ import annotations
 
-import operator
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +31,7 @@ from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parame
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
-NAMES = tuple(s.name for s in SIMULATED)   # the record's order
-_RECORD = operator.attrgetter(*NAMES)
+NAMES = tuple(s.name for s in SIMULATED)
 
 
 class Simulation:
@@ -66,6 +65,7 @@ class Simulation:
         if scenario.randomize is None:
             self._build(scenario)
         self.k = -1
+        self.values: dict[str, Any] = {}
 
     # --- episode -------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -82,9 +82,7 @@ class Simulation:
         else:
             self._noise = None
         self.k = 0
-        self.demand = (0.0, 0.0)
-        self.saturated = False
-        self._update()
+        self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
         """One control period under the torque demands (N m) of both axes (0 for an axis the
@@ -94,44 +92,42 @@ class Simulation:
         load = self._load[self.k]
         plant.step(u_pitch, u_roll, load[0], load[1])
         self.k += 1
-        self.demand = (u_pitch, u_roll)
-        self.saturated = plant.saturated > before
-        self._update()
+        self._update((u_pitch, u_roll), plant.saturated > before)
 
     @property
     def done(self) -> bool:
         """The scenario's duration has elapsed."""
         return self.k >= self.n_steps
 
-    def _update(self) -> None:
-        """The signal attributes after a reset or a step."""
+    def _update(self, demand: tuple[float, float], saturated: bool) -> None:
+        """:attr:`values` after a reset or a step: how each declared signal is computed."""
         k, p = self.k, self.plant
         a0, a1, a2, a3 = p.actuators
         ref = self._ref[k]
         nz = self._noise[k] if self._noise is not None else _NO_NOISE
-        self.time = k * self.timing.control_period
-        self.angle = angle = p.angles
-        self.rate = rate = p.rates
-        self.measured_angle = (angle[0] + nz[0], angle[1] + nz[2])
-        self.measured_rate = (rate[0] + nz[1], rate[1] + nz[3])
-        self.reference = (ref[0], ref[2])
-        self.reference_rate = (ref[1], ref[3])
-        self.applied = p.applied
-        self.delivered_torque = (a0.torque + a1.torque, a2.torque + a3.torque)
-        self.load_torque = self._load[k - 1 if k else 0]
-        self.actuator_torque = (a0.torque, a1.torque, a2.torque, a3.torque)
-        self.i_q = (a0.i_mean, a1.i_mean, a2.i_mean, a3.i_mean)
-        self.temperature = (a0.temperature, a1.temperature, a2.temperature, a3.temperature)
-        self.saturation_count = p.saturated
-        self.current_limited = (a0.current_limited + a1.current_limited + a2.current_limited
-                                + a3.current_limited)
-        self.voltage_limited = (a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
-                                + a3.voltage_limited)
-
-    def record(self) -> tuple:
-        """The simulated signals now, in the order of the table (a float, or a tuple per axis
-        or per actuator, each)."""
-        return _RECORD(self)
+        angle, rate = p.angles, p.rates
+        self.values = {
+            "time": k * self.timing.control_period,
+            "angle": angle,
+            "rate": rate,
+            "measured_angle": (angle[0] + nz[0], angle[1] + nz[2]),
+            "measured_rate": (rate[0] + nz[1], rate[1] + nz[3]),
+            "reference": (ref[0], ref[2]),
+            "reference_rate": (ref[1], ref[3]),
+            "demand": demand,
+            "applied": p.applied,
+            "delivered_torque": (a0.torque + a1.torque, a2.torque + a3.torque),
+            "load_torque": self._load[k - 1 if k else 0],
+            "actuator_torque": (a0.torque, a1.torque, a2.torque, a3.torque),
+            "i_q": (a0.i_mean, a1.i_mean, a2.i_mean, a3.i_mean),
+            "temperature": (a0.temperature, a1.temperature, a2.temperature, a3.temperature),
+            "saturated": saturated,
+            "saturation_count": p.saturated,
+            "current_limited": a0.current_limited + a1.current_limited + a2.current_limited
+            + a3.current_limited,
+            "voltage_limited": a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
+            + a3.voltage_limited,
+        }
 
     # --- construction --------------------------------------------------------------------
     def _build(self, scenario: Scenario) -> None:

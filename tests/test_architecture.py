@@ -114,7 +114,10 @@ def test_every_simulated_signal_is_set_with_its_declared_shape():
     env.reset(seed=0)
     env.step(np.array([0.2, -0.1]))
     width = {AXIS: len(AXES), ACTUATOR: len(ACTUATORS)}
-    for signal, value in zip(SIMULATED, env.unwrapped.sim.record()):
+    values = env.unwrapped.sim.values
+    assert list(values) == [s.name for s in SIMULATED]   # every declared signal, in order
+    for signal in SIMULATED:
+        value = values[signal.name]
         if signal.per in width:
             assert len(value) == width[signal.per], signal.name
         else:

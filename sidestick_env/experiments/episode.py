@@ -10,7 +10,9 @@ recordings and its JSON read.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 from typing import Any, Callable
 
@@ -18,7 +20,7 @@ import numpy as np
 
 from ..base import files
 from ..base.policy import PerAxis, as_policy
-from ..base.signals import AXIS, BY_NAME, SIMULATED, STATE, Signal
+from ..base.signals import ACTUATOR, AXIS, BY_NAME, SIMULATED, STATE, Signal
 from ..base.units import AXES
 from ..scenarios import Scenario
 
@@ -113,15 +115,16 @@ def run_episode(env, policy, seed: int | None = None,
             policy = PerAxis(policy, len(models))
         policy.reset(models)
         policy.observe_truth(truth)
-    n = base.sim.n_steps
-    records = [base.last_record]
+    sim = base.sim
+    n = sim.n_steps
+    records = [sim.values]
     rewards, tel = [], []
     for k in range(n):
         u = policy(obs)
         tel.append(policy.telemetry())
         obs, reward, terminated, truncated, info = env.step(u)
         rewards.append(reward)
-        records.append(base.last_record)
+        records.append(sim.values)
         if progress is not None and k % 100 == 0:
             progress(k, n)
         if terminated or truncated:
@@ -129,14 +132,24 @@ def run_episode(env, policy, seed: int | None = None,
     return _trajectory(base, policy, seed, records, rewards, tel)
 
 
+def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
+    """One signal over a list of :attr:`Simulation.values <sidestick_env.sim.Simulation.values>`
+    (or ``info``) dicts: (N,) for one value, (N, n) per actuator or per axis (the axes given by
+    index) (``np.fromiter``: about twice as fast as ``np.array`` on a list of tuples)."""
+    n = len(values)
+    items = map(operator.itemgetter(signal.name), values)
+    if signal.per == AXIS or signal.per == ACTUATOR:
+        width = len(signal.columns)
+        rows = np.fromiter(chain.from_iterable(items), np.float64, n * width).reshape(n, width)
+        return rows[:, axes] if signal.per == AXIS else rows
+    return np.fromiter(items, np.float64, n)
+
+
 def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
     n = len(rewards)
     ax = [AXES.index(a) for a in base.axes]
-    signals = {}
-    for i, s in enumerate(SIMULATED):
-        rows = records[:n] if s.at == STATE else records[1:n + 1]
-        column = np.array([r[i] for r in rows], dtype=float)
-        signals[s.name] = column[:, ax] if s.per == AXIS else column
+    states, periods = records[:n], records[1:n + 1]
+    signals = {s.name: column(states if s.at == STATE else periods, s, ax) for s in SIMULATED}
     signals["reward"] = np.asarray(rewards, dtype=float)
     time = signals.pop("time")
     names = list(dict.fromkeys(key for row in tel for key in row))

@@ -17,8 +17,6 @@ steps, at reset and at close.
 
 from __future__ import annotations
 
-import operator
-from itertools import chain
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -26,18 +24,12 @@ import gymnasium as gym
 import numpy as np
 import rerun as rr
 
-from ..base.signals import ACTUATOR, AXIS, BY_NAME, ENV, STATE
+from ..base.signals import AXIS, BY_NAME, ENV, STATE
 from ..base.units import AXES
 from ..env import SidestickEnv
 from . import recording as rec_
+from .episode import column
 from .scene import gimbal
-
-
-def _rows(items: list, key: Any, width: int) -> np.ndarray:
-    """(N, width) floats from ``item[key]`` (a sequence of ``width`` floats) of each item
-    (``np.fromiter``: about twice as fast as ``np.array`` on a list of tuples)."""
-    flat = chain.from_iterable(map(operator.itemgetter(key), items))
-    return np.fromiter(flat, np.float64, len(items) * width).reshape(len(items), width)
 
 
 class RerunRecorder(gym.Wrapper):
@@ -139,22 +131,14 @@ class RerunRecorder(gym.Wrapper):
         ax = [AXES.index(a) for a in base.axes]
         states = [b[0][4] for b in self._buf]   # info at t_k
         steps = [b[1][4] for b in self._buf]    # info after the period
-        n = len(self._buf)
         values = {}
         for s in self._run.series:
-            sig = s.signal
-            if sig.source == ENV:   # the reward
-                v = np.fromiter((b[1][1] for b in self._buf), np.float64, n)
+            if s.signal.source == ENV:   # the reward
+                values[s] = np.fromiter((b[1][1] for b in self._buf), np.float64, len(steps))
             else:
-                infos = states if sig.at == STATE else steps
-                if sig.per in (AXIS, ACTUATOR):
-                    rows = _rows(infos, sig.name, len(sig.columns))
-                    v = rows[:, ax] if sig.per == AXIS else rows
-                else:
-                    v = np.fromiter(map(operator.itemgetter(sig.name), infos), np.float64, n)
-            values[s] = v
-        time = np.fromiter(map(operator.itemgetter("time"), states), np.float64, len(states))
-        angles = _rows(states, "angle", len(AXES))
+                values[s] = column(states if s.signal.at == STATE else steps, s.signal, ax)
+        time = column(states, BY_NAME["time"], ax)
+        angles = column(states, BY_NAME["angle"], [0, 1])
         rec_.send(self.recording, self._run, self._stick, time, values, angles)
         self._clear()
 
