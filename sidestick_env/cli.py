@@ -1,4 +1,4 @@
-"""The ``sidestick`` command line."""
+"""The ``sidestick`` command line: the top layer (may import every other layer and controllers)."""
 
 from __future__ import annotations
 
