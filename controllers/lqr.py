@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from sidestick_env.base.linear import PlantModel
@@ -30,6 +32,18 @@ PREDICTED = (
     Signal("u", "N m", description="the law's output before the axis limit", group="torque",
            role="light", line=1.0, shown=False),
 )
+
+
+@functools.lru_cache(maxsize=256)
+def dlqr(model: PlantModel, q: tuple[float, float], r: float) -> np.ndarray:
+    """python-control's ``dlqr`` gain K of the nominal model's ZOH discretisation, designed
+    once per (model, weights): a reset on an unchanged model costs no design (read-only)."""
+    import control   # ~1.5 s to import: only at the first design
+
+    dm = model.discrete()
+    K, _, _ = control.dlqr(dm.G, dm.H, np.diag(q), np.array([[r]]))
+    K.setflags(write=False)
+    return K
 
 
 class LQR(Policy):
@@ -55,10 +69,7 @@ class LQR(Policy):
 
     def gain(self, model: PlantModel) -> np.ndarray:
         """The DARE gain K (1 x 2) on the ZOH model (twice it with ``literal_gain``)."""
-        import control   # ~1.5 s to import: only at the first design
-
-        dm = model.discrete()
-        K, _, _ = control.dlqr(dm.G, dm.H, np.diag(self.q), np.array([[self.r]]))
+        K = dlqr(model, self.q, self.r)
         return 2 * K if self.literal_gain else K
 
     def reset(self, model: PlantModel) -> None:

@@ -14,6 +14,7 @@ inputs already sent (DESIGN §5). All run on Python floats, O(1) per step.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -43,21 +44,22 @@ class _Ring:
         return self.buf[self.head] if self.n else default
 
 
+@functools.lru_cache(maxsize=256)
+def _exact_constants(model: PlantModel) -> tuple[tuple[float, ...], ...]:
+    """G, H, G^d, G^d H and sum_{j<d} G^j H of the model, as flat tuples (once per model)."""
+    dm = model.discrete()
+    gd = np.linalg.matrix_power(dm.G, dm.d)
+    zsum = sum((np.linalg.matrix_power(dm.G, j) @ dm.H for j in range(dm.d)), np.zeros((2, 1)))
+    return tuple(tuple(m.ravel().tolist()) for m in (dm.G, dm.H, gd, gd @ dm.H, zsum))
+
+
 class ExactPredictor:
     name = "exact"
 
     def __init__(self, model: PlantModel):
-        dm = model.discrete()
-        gd = np.linalg.matrix_power(dm.G, dm.d)
-        gdh = gd @ dm.H
-        self.g = dm.G.ravel().tolist()
-        self.h = dm.H.ravel().tolist()
-        self.gd = gd.ravel().tolist()
-        self.gdh = gdh.ravel().tolist()
-        self.u = _Ring(dm.d)
+        self.g, self.h, self.gd, self.gdh, self._zsum = _exact_constants(model)
+        self.u = _Ring(model.d)
         self.z0 = self.z1 = 0.0
-        self._zsum = sum((np.linalg.matrix_power(dm.G, j) @ dm.H for j in range(dm.d)),
-                         np.zeros((2, 1))).ravel().tolist()
 
     def predict(self, theta: float, omega: float) -> tuple[float, float]:
         g = self.gd

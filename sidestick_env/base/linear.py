@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -78,8 +79,12 @@ class PlantModel:
         a, b, c = self.matrices()
         return control.ss(a, b, c, [[0.0]])
 
+    @functools.lru_cache(maxsize=256)
     def discrete(self) -> DiscreteModel:
-        """ZOH discretisation (G, H) at T_s and the delay in samples, eq. 17-18."""
+        """ZOH discretisation (G, H) at T_s and the delay in samples, eq. 17-18 (computed once
+        per model: the arrays are read-only)."""
         a, b, c = self.matrices()
         g, h = zoh(a, b, self.dt)
+        for m in (g, h, c):
+            m.setflags(write=False)
         return DiscreteModel(G=g, H=h, C=c, d=self.d, dt=self.dt)
