@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..base import files  # noqa: E402
 from ..base.units import DEG  # noqa: E402
 from .colors import hex_color  # noqa: E402
 
@@ -56,7 +57,7 @@ def tracking(comp, scenario: str, path: Path, title: str) -> Path:
     a.set_xlabel("")
     _torque(b, comp, scenario)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -77,7 +78,7 @@ def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(f"Sliding surfaces, {scenario} (paper Fig. 10)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 

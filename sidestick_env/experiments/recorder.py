@@ -35,13 +35,15 @@ from .scene import gimbal
 class RerunRecorder(gym.Wrapper):
     """Record episodes of ``Sidestick-v0`` step by step to rerun.
 
-    Exactly one destination: ``path`` (a new ``.rrd`` file, checked now, complete at
-    :meth:`close`), ``recording`` (an ``rr.RecordingStream`` you made, e.g. connected to your
-    viewer), or neither (rerun's current recording, as set by ``rr.init``). ``name`` stands
-    for the agent (colour and legend, as a controller's); ``episode_trigger(i)`` picks the
-    episodes to record (default all); ``signals`` as in
-    :func:`~sidestick_env.experiments.recording.record` (``None``: every declared signal). ``blueprint``:
-    send the default layout, showing one episode: to a file once, at :meth:`close`, for the
+    Exactly one destination: ``path`` (a new ``.rrd`` file, checked now, written atomically
+    and complete at :meth:`close` or at the interpreter's exit; ``{pid}`` in it becomes the
+    process id, so that workers of a vector env each write their own file: a second writer of
+    one path is refused, see :class:`~.recording.FileRecording`), ``recording`` (an
+    ``rr.RecordingStream`` you made, e.g. connected to your viewer), or neither (rerun's
+    current recording, as set by ``rr.init``). ``name`` stands for the agent (colour and
+    legend, as a controller's); ``episode_trigger(i)`` picks the episodes to record (default
+    all); ``signals`` as in :func:`~sidestick_env.experiments.recording.record` (``None``:
+    every declared signal). ``blueprint``: send the default layout, showing one episode: to a file once, at :meth:`close`, for the
     last recorded episode; to a stream (a viewer) at each recorded episode, for that one.
     """
 
@@ -63,11 +65,15 @@ class RerunRecorder(gym.Wrapper):
             raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(BY_NAME)}")
         self._owned = path is not None
         if path is not None:
-            self.recording = rec_.open_file(path, name=f"{name} on Sidestick-v0")
+            self._file = rec_.FileRecording(path, name=f"{name} on Sidestick-v0")
+            self.recording = self._file.rec
+            self.path: Path | None = self._file.path
         elif recording is not None:
             self.recording = recording
+            self.path = None
         else:
             self.recording = rr.get_data_recording()
+            self.path = None
             if self.recording is None:
                 raise ValueError("RerunRecorder: no path, no recording and no current rerun "
                                  "recording (call rr.init(...) first, or pass one)")
@@ -112,7 +118,7 @@ class RerunRecorder(gym.Wrapper):
         if self._owned:
             if self.blueprint and self._last is not None:
                 self.recording.send_blueprint(rec_.blueprint(self._last))
-            rec_.close(self.recording)
+            self._file.commit()
             self._owned = False
         else:
             self.recording.flush()

@@ -26,8 +26,10 @@ set of runs, :class:`RunRecording` takes them as they finish. :func:`read`,
 
 from __future__ import annotations
 
+import atexit
 import functools
 import json
+import os
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +40,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import Chunk
 
+from ..base import files
 from ..base.files import check_writable, jsonable
 from ..base.signals import SIGNALS, Signal
 from ..base.tables import assumptions_table
@@ -294,28 +297,66 @@ def blueprint(runs: Mapping[str, Sequence[Run]]) -> rrb.Blueprint:
                          rrb.SelectionPanel(state="collapsed"), auto_views=False)
 
 
-def open_file(path: str | Path, *, name: str | None = None,
-              default_blueprint: rrb.Blueprint | None = None,
-              recording_id: str | None = None) -> rr.RecordingStream:
-    """A new recording stream that writes to the file ``path`` only (checked first)."""
-    path = check_writable(path, "recording")
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or uuid.uuid4().hex)
-    rec.save(path, default_blueprint=default_blueprint)
-    if name:
-        rec.send_recording_name(name)
-    return rec
+class FileRecording:
+    """A recording stream to the file ``path``, written atomically: rerun writes a temporary
+    file beside it, which replaces ``path`` at :meth:`commit` (flush, disconnect: the file is
+    complete); :meth:`abort` drops it and leaves ``path`` as it was. ``{pid}`` in ``path``
+    becomes this process's id (one file per worker). While open, ``path`` is claimed
+    (:class:`~sidestick_env.base.files.WriteLock`): a second writer, in this process or
+    another, is refused with ``FileExistsError``, never allowed to corrupt it. One left open
+    is committed when the interpreter exits."""
 
+    def __init__(self, path: str | Path, *, name: str | None = None,
+                 default_blueprint: rrb.Blueprint | None = None,
+                 recording_id: str | None = None):
+        self.path = check_writable(str(path).replace("{pid}", str(os.getpid())), "recording")
+        self._lock = files.WriteLock(self.path, "recording")
+        self.tmp = files.reserve(self.path)
+        self.rec = rr.RecordingStream(APPLICATION_ID,
+                                      recording_id=recording_id or uuid.uuid4().hex)
+        self.rec.save(self.tmp, default_blueprint=default_blueprint)
+        if name:
+            self.rec.send_recording_name(name)
+        atexit.register(self.commit)
 
-def close(rec: rr.RecordingStream) -> None:
-    """Flush and disconnect: the file is complete (footer written) when this returns."""
-    rec.flush()
-    rec.disconnect()
+    @property
+    def closed(self) -> bool:
+        return self.rec is None
+
+    def commit(self) -> Path:
+        """Flush and disconnect, then move the complete file onto ``path``."""
+        if self.rec is not None:
+            rec, self.rec = self.rec, None
+            atexit.unregister(self.commit)
+            try:
+                rec.flush()
+                rec.disconnect()
+                files.finish(self.tmp, self.path)
+            except BaseException:
+                files.discard(self.tmp)
+                raise
+            finally:
+                self._lock.release()
+        return self.path
+
+    def abort(self) -> None:
+        """Drop what was recorded: ``path`` keeps its previous content (or stays absent)."""
+        if self.rec is not None:
+            rec, self.rec = self.rec, None
+            atexit.unregister(self.commit)
+            try:
+                rec.disconnect()
+            finally:
+                files.discard(self.tmp)
+                self._lock.release()
 
 
 class RunRecording:
     """One ``.rrd`` file that runs are added to as they finish (rerun encodes and writes in
     the background meanwhile); :meth:`close` adds the figures and the default blueprint and
-    completes the file. The path is checked when this is made: make it before simulating.
+    completes the file (:class:`FileRecording`: atomically; leaving the ``with`` block by an
+    exception leaves ``path`` as it was). The path is checked when this is made: make it
+    before simulating.
 
         with RunRecording("compare.rrd") as rrd:
             for scenario, controller in plan:
@@ -324,12 +365,13 @@ class RunRecording:
 
     def __init__(self, path: str | Path, *, signals: Iterable[str] | None = DEFAULT_SIGNALS,
                  name: str | None = None, recording_id: str | None = None):
-        self.path = check_writable(path, "recording")
         self.signals = None if signals is None else tuple(signals)
         self.name = name
         self.runs: dict[str, list[Run]] = {}   # scenario -> its runs, in the order added
         self._meta: dict[str, list[tuple[str, Mapping, Scenario]]] = {}
-        self.rec: rr.RecordingStream | None = open_file(self.path, recording_id=recording_id)
+        self._file = FileRecording(path, recording_id=recording_id)
+        self.path = self._file.path
+        self.rec: rr.RecordingStream | None = self._file.rec
 
     def add(self, scenario: str, controller: str, traj: Trajectory) -> Run:
         """Log one whole run under ``/{scenario}/{controller}``; in the scenario's 3D view its
@@ -357,14 +399,22 @@ class RunRecording:
                 r.path.lstrip("/") for members in self.runs.values() for r in members))
             if self.runs:
                 rec.send_blueprint(blueprint(self.runs))
-            close(rec)
+            self._file.commit()
         return self.path
+
+    def abort(self) -> None:
+        """Drop the recording: ``path`` keeps its previous content."""
+        self.rec = None
+        self._file.abort()
 
     def __enter__(self) -> "RunRecording":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, *exc) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
 
 
 def record(path: str | Path, runs: Mapping[tuple[str, str], Trajectory], *,

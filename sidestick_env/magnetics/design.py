@@ -327,8 +327,7 @@ class ActuatorDesign:
         path = Path(path)
         payload = {"_format": "sidestick-actuator-design/1",
                    "_units": "SI: m, rad, A, A/m^2, T, kg/m^3, ohm m, degC", **self.to_dict()}
-        path.write_text(json.dumps(payload, indent=2) + "\n")
-        return path
+        return files.write_text(path, json.dumps(payload, indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "ActuatorDesign":

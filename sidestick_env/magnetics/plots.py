@@ -9,6 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..base import files
 from .design import DEG, ActuatorDesign
 from .torque_map import TorqueMap
 
@@ -25,7 +26,7 @@ def _pyplot():
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    files.save_figure(fig, path, dpi=120)
     _pyplot().close(fig)
     return path
 

@@ -204,8 +204,7 @@ class TorqueMap:
         # one line per list of numbers (a matrix: one line per row): the file stays small
         text = re.sub(r"\[\s+([-+0-9.eE,\s]+?)\s+\]",
                       lambda m: "[" + re.sub(r"\s+", "", m.group(1)) + "]", text)
-        path.write_text(text + "\n")
-        return path
+        return files.write_text(path, text + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "TorqueMap":

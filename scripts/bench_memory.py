@@ -1,0 +1,82 @@
+"""Benchmark: memory and time before the first step of a long episode against a 1 s one.
+
+Each case runs in its own Python process: build ``Sidestick-v0`` on the scenario with its
+duration replaced, ``reset(seed=0)``, then read the process's resident memory (``VmRSS``, now)
+and its peak (``VmHWM``) before the first ``step``. The figure that matters is the long
+episode's memory beyond the 1 s one's (goal: < 100 MB for 3600 s, issue 10).
+
+    python scripts/bench_memory.py [--durations 1 3600] [--scenarios random sine_noisy]
+
+``sine_noisy`` is ``sine_tracking`` with sensor noise (the sine and the noise both cost memory
+when precomputed); ``random`` draws its plant, load and noise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+CHILD = r"""
+import dataclasses, json, os, sys, time
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+def mem():
+    out = {}
+    with open("/proc/self/status") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "VmHWM"):
+                out[key] = int(value.split()[0]) / 1024   # kB -> MiB
+    return out
+
+import numpy as np
+from sidestick_env.env import SidestickEnv
+from sidestick_env.scenarios import SCENARIOS, Noise
+
+name, duration = sys.argv[1], float(sys.argv[2])
+if name == "sine_noisy":
+    scenario = dataclasses.replace(SCENARIOS["sine_tracking"], name=name,
+                                   noise=Noise(1e-4, 1e-3))
+else:
+    scenario = SCENARIOS[name]
+scenario = dataclasses.replace(scenario, duration=duration)
+before = mem()
+t0 = time.process_time()
+env = SidestickEnv(scenario)
+env.reset(seed=0)
+seconds = time.process_time() - t0
+after = mem()
+env.step(np.zeros(env.action_space.shape))
+print(json.dumps({"rss": after["VmRSS"], "peak": after["VmHWM"], "setup_s": seconds,
+                  "base": before["VmRSS"]}))
+"""
+
+
+def measure(scenario: str, duration: float) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, scenario, str(duration)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--durations", type=float, nargs="+", default=[1.0, 3600.0])
+    ap.add_argument("--scenarios", nargs="+", default=["random", "sine_noisy"])
+    args = ap.parse_args()
+    print(f"{'scenario':<12} {'duration s':>10} {'RSS MiB':>9} {'peak MiB':>9} "
+          f"{'extra RSS':>10} {'extra peak':>10} {'env+reset s':>12}")
+    for name in args.scenarios:
+        ref = None
+        for duration in args.durations:
+            r = measure(name, duration)
+            ref = ref or r
+            print(f"{name:<12} {duration:>10g} {r['rss']:>9.1f} {r['peak']:>9.1f} "
+                  f"{r['rss'] - ref['rss']:>10.1f} {r['peak'] - ref['peak']:>10.1f} "
+                  f"{r['setup_s']:>12.3f}")
+    print("goal: extra (long episode minus the first duration) < 100 MiB")
+
+
+if __name__ == "__main__":
+    main()
