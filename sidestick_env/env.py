@@ -12,7 +12,7 @@ import math
 import operator
 import textwrap
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -26,6 +26,17 @@ from .scenarios import Scenario, get_scenario
 from .sim import Simulation
 
 _OBSERVE = operator.itemgetter(*OBSERVATION)
+RESET_OPTIONS: tuple[str, ...] = ()   # the keys reset(options=...) accepts (none yet)
+MAX_PIXELS = 8192
+
+
+def _pixels(name: str, value: Any) -> int:
+    """A frame size: a whole number of pixels, 1 to MAX_PIXELS."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or not 1 <= value <= MAX_PIXELS:
+        raise ValueError(f"{name} = {value!r}: expected a whole number of pixels, 1 to "
+                         f"{MAX_PIXELS}")
+    return int(value)
 
 
 def _indent(text: str) -> str:
@@ -66,6 +77,8 @@ class SidestickEnv(gym.Env):
     ## Starting state
 
     At rest at the centre (both angles and rates 0), actuators idle at ambient temperature.
+    ``reset(seed=None, options=None)``: ``seed`` None or an integer >= 0; ``options`` takes no
+    key yet, and any key given raises ``ValueError`` (it is not ignored).
 
     ## Episode end
 
@@ -110,10 +123,11 @@ class SidestickEnv(gym.Env):
                  width: int = 480, height: int = 480):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: allowed None or 'rgb_array'")
+        size = tuple(_pixels(name, v) for name, v in (("height", height), ("width", width)))
         self.sim = Simulation(get_scenario(scenario), Timing(control_period, delay, physics_dt),
                               torque_map, drive, ideal_current_loop, mjcf)
         self.render_mode = render_mode
-        self._size = (int(height), int(width))
+        self._size = size
         self._renderer = None
         self._renderer_plant = None
         self.axes = self.sim.axes
@@ -170,7 +184,21 @@ class SidestickEnv(gym.Env):
 
     # --- gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        """Start an episode. ``seed``: None or an integer >= 0. ``options``: none is supported
+        yet (:data:`RESET_OPTIONS`); any given raises ``ValueError`` rather than being
+        ignored."""
+        if seed is not None and (isinstance(seed, (bool, np.bool_))
+                                 or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed = {seed!r}: expected None or an integer >= 0")
+        if options is not None:
+            if not isinstance(options, Mapping):
+                raise TypeError(f"options = {options!r}: expected a dict of reset options")
+            unknown = sorted(map(str, set(options) - set(RESET_OPTIONS)))
+            if unknown:
+                allowed = ", ".join(RESET_OPTIONS) or "none (this version takes no options)"
+                raise ValueError(f"reset options {unknown} are not supported; allowed: "
+                                 f"{allowed}")
+        super().reset(seed=None if seed is None else int(seed))
         self.sim.reset(self.np_random)
         return self._observation(), self._info()
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from .actuator import PMSM
 from .base.assets import MJCF
-from .base.params import Drive, Timing, check_range
+from .base.params import Drive, Timing, check_fields
 from .base.units import ACTUATORS, AXES
 from .magnetics.torque_map import TorqueMap
 
@@ -43,12 +43,9 @@ class PlantChanges:
     friction: float | None = None          # N m, Coulomb, both joints
 
     def __post_init__(self) -> None:
-        check_range("hand_mass", self.hand_mass, 0.0, 5.0, "kg")
-        check_range("inertia_scale", self.inertia_scale, 0.1, 10.0, "")
-        if self.damping is not None:
-            check_range("damping", self.damping, 0.0, 10.0, "N m s/rad")
-        if self.friction is not None:
-            check_range("friction", self.friction, 0.0, 5.0, "N m")
+        check_fields(self, {"hand_mass": (0.0, 5.0, "kg"), "inertia_scale": (0.1, 10.0, "")})
+        optional = {"damping": (0.0, 10.0, "N m s/rad"), "friction": (0.0, 5.0, "N m")}
+        check_fields(self, {k: v for k, v in optional.items() if getattr(self, k) is not None})
 
 
 def load_spec(mjcf: str | Path = MJCF) -> mujoco.MjSpec:

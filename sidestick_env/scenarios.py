@@ -18,9 +18,13 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from .base.params import check_range
+from .base.params import check_fields, real
 from .base.units import AXES, DEG, TRAVEL
 from .plant import PlantChanges
+
+MAX_DURATION = 3600.0   # s, the longest episode
+MAX_LOAD = 50.0         # N m, |load torque|: beyond any pilot force at the grip (30 daN at 0.16 m)
+MAX_FREQUENCY = 100.0   # Hz, reference sine (the control period samples it at 1 kHz)
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,11 @@ class Step:
     time: float = 0.0
     initial: float = 0.0
     kind: ClassVar[str] = "step"
+
+    def __post_init__(self) -> None:
+        check_fields(self, {"amplitude": (-math.pi, math.pi, "rad"),
+                            "time": (0.0, MAX_DURATION, "s"),
+                            "initial": (-math.pi, math.pi, "rad")}, "step.")
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = np.where(t >= self.time - 1e-12, self.initial + self.amplitude, self.initial)
@@ -54,6 +63,10 @@ class Sine:
     frequency: float
     kind: ClassVar[str] = "sine"
 
+    def __post_init__(self) -> None:
+        check_fields(self, {"amplitude": (-math.pi, math.pi, "rad"),
+                            "frequency": (0.0, MAX_FREQUENCY, "Hz")}, "sine.")
+
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         w = 2 * math.pi * self.frequency
         return self.amplitude * np.sin(w * t), self.amplitude * w * np.cos(w * t)
@@ -74,6 +87,10 @@ class LoadStep:
     magnitude: float
     time: float
 
+    def __post_init__(self) -> None:
+        check_fields(self, {"magnitude": (-MAX_LOAD, MAX_LOAD, "N m"),
+                            "time": (0.0, MAX_DURATION, "s")}, "load.")
+
     def sample(self, t: np.ndarray) -> np.ndarray:
         return np.where(t >= self.time - 1e-12, self.magnitude, 0.0)
 
@@ -86,8 +103,7 @@ class Noise:
     rate: float = 0.0
 
     def __post_init__(self) -> None:
-        check_range("noise.angle", self.angle, 0.0, 0.1, "rad")
-        check_range("noise.rate", self.rate, 0.0, 10.0, "rad/s")
+        check_fields(self, {"angle": (0.0, 0.1, "rad"), "rate": (0.0, 10.0, "rad/s")}, "noise.")
 
 
 @dataclass(frozen=True)
@@ -101,6 +117,23 @@ class RandomRanges:
     load_time: tuple[float, float] = (0.3, 0.7)         # s
     noise_angle: tuple[float, float] = (0.0, 2e-4)      # rad
     noise_rate: tuple[float, float] = (0.0, 5e-3)       # rad/s
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            pair = getattr(self, f.name)
+            name = f"randomize.{f.name}"
+            if not isinstance(pair, (tuple, list)) or len(pair) != 2:
+                raise TypeError(f"{name} = {pair!r} must be a (low, high) pair")
+            lo, hi = (real(name, x) for x in pair)
+            if not lo <= hi:
+                raise ValueError(f"{name} = {pair!r}: low must be <= high")
+            object.__setattr__(self, f.name, (lo, hi))
+        for end in (0, 1):   # each end must make a valid draw (its figures' own ranges)
+            pick = {f.name: getattr(self, f.name)[end] for f in dataclasses.fields(self)}
+            PlantChanges(hand_mass=pick["hand_mass"], inertia_scale=pick["inertia_scale"],
+                         damping=pick["damping"])
+            LoadStep(pick["load"], pick["load_time"])
+            Noise(pick["noise_angle"], pick["noise_rate"])
 
 
 @dataclass(frozen=True)
@@ -118,12 +151,32 @@ class Scenario:
     source: str = ""                                  # which paper figure, or "ours"
 
     def __post_init__(self) -> None:
-        check_range("duration", self.duration, 1e-3, 3600.0, "s")
+        for name in ("name", "description", "source"):
+            if not isinstance(getattr(self, name), str):
+                raise TypeError(f"scenario {name} = {getattr(self, name)!r} must be a string")
+        if not self.name:
+            raise ValueError("scenario name must not be empty")
+        check_fields(self, {"duration": (1e-3, MAX_DURATION, "s")})
+        kinds = (("references", (Step, Sine)), ("loads", (LoadStep,)))
+        for what, allowed in kinds:
+            mapping = getattr(self, what)
+            if not isinstance(mapping, Mapping):
+                raise TypeError(f"scenario {self.name!r}: {what} must map axis -> "
+                                f"{' or '.join(k.__name__ for k in allowed)}")
+            for axis, item in mapping.items():
+                if axis not in AXES:
+                    raise ValueError(f"scenario {self.name!r}: unknown axis {axis!r}; "
+                                     f"allowed {AXES}")
+                if not isinstance(item, allowed):
+                    raise TypeError(f"scenario {self.name!r}: {what}[{axis!r}] = {item!r} "
+                                    f"must be a {' or '.join(k.__name__ for k in allowed)}")
         if not self.references:
             raise ValueError(f"scenario {self.name!r}: at least one axis needs a reference")
-        for axis in list(self.references) + list(self.loads):
-            if axis not in AXES:
-                raise ValueError(f"scenario {self.name!r}: unknown axis {axis!r}; allowed {AXES}")
+        for name, kind in (("plant", PlantChanges), ("noise", Noise),
+                           ("randomize", (RandomRanges, type(None)))):
+            if not isinstance(getattr(self, name), kind):
+                raise TypeError(f"scenario {self.name!r}: {name} = {getattr(self, name)!r} "
+                                f"has the wrong type")
         for axis, ref in self.references.items():
             if ref.peak > TRAVEL + 1e-9:
                 raise ValueError(f"scenario {self.name!r}: {axis} reference peak "
@@ -172,36 +225,41 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "Scenario":
-        """The scenario :meth:`to_dict` wrote, with errors that name what is wrong."""
+        """The scenario :meth:`to_dict` wrote, with errors that name what is wrong
+        (``ValueError``)."""
+        def fields_of(value: Any, what: str) -> dict[str, Any]:
+            if not isinstance(value, Mapping):
+                raise ValueError(f"scenario: {what} must be an object of fields, not "
+                                 f"{type(value).__name__}")
+            return dict(value)
+
         def build(kind: type, fields: Any, what: str):
-            if not isinstance(fields, Mapping):
-                raise ValueError(f"scenario: {what} must be an object of fields")
             try:
-                return kind(**fields)
-            except TypeError as exc:
+                return kind(**fields_of(fields, what))
+            except (TypeError, ValueError) as exc:
                 raise ValueError(f"scenario: {what}: {exc}") from None
 
-        if not isinstance(data, Mapping):
-            raise ValueError("scenario: expected an object of scenario fields")
+        fields = fields_of(data, "the scenario")
         refs = {}
-        for axis, ref in dict(data.get("references") or {}).items():
-            ref = dict(ref)
-            kind = REFERENCES.get(ref.pop("kind", "step"))
-            if kind is None:
-                raise ValueError(f"scenario: references.{axis}.kind must be one of "
+        for axis, ref in fields_of(fields.get("references") or {}, "references").items():
+            ref = fields_of(ref, f"references.{axis}")
+            kind = ref.pop("kind", "step")
+            if not isinstance(kind, str) or kind not in REFERENCES:
+                raise ValueError(f"scenario: references.{axis}.kind = {kind!r} must be one of "
                                  f"{', '.join(REFERENCES)}")
-            refs[axis] = build(kind, ref, f"references.{axis}")
-        fields = {k: v for k, v in data.items() if k not in ("axes", "references")}
+            refs[axis] = build(REFERENCES[kind], ref, f"references.{axis}")
+        fields = {k: v for k, v in fields.items() if k not in ("axes", "references")}
         fields["references"] = refs
         fields["loads"] = {axis: build(LoadStep, v, f"loads.{axis}")
-                           for axis, v in dict(fields.get("loads") or {}).items()}
+                           for axis, v in fields_of(fields.get("loads") or {}, "loads").items()}
         for key, kind in (("plant", PlantChanges), ("noise", Noise)):
             if key in fields:
                 fields[key] = build(kind, fields[key], key)
         if fields.get("randomize") is not None:
-            fields["randomize"] = build(RandomRanges, {k: tuple(v) for k, v in
-                                                       dict(fields["randomize"]).items()},
-                                        "randomize")
+            ranges = fields_of(fields["randomize"], "randomize")
+            fields["randomize"] = build(RandomRanges, {
+                k: tuple(v) if isinstance(v, list) else v for k, v in ranges.items()},
+                "randomize")
         return build(cls, fields, "fields")
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from .base.assets import MJCF, TORQUE_MAP
 from .base.linear import PlantModel
-from .base.params import Drive, Timing, describe
+from .base.params import Drive, Timing, check_flag, check_type, describe
 from .base.signals import SIMULATED
 from .base.units import AXES
 from .magnetics.torque_map import TorqueMap
@@ -48,13 +48,17 @@ class Simulation:
         if not isinstance(scenario, Scenario):
             raise TypeError(f"scenario must be a Scenario, not {scenario!r} (names are looked "
                             f"up by sidestick_env.get_scenario)")
+        check_type("timing", timing, Timing)
+        check_type("drive", drive, Drive, None)
+        check_type("torque_map", torque_map, str, Path, TorqueMap, None)
+        check_type("mjcf", mjcf, str, Path, None)
         self.scenario = scenario
         self.timing = timing
         if torque_map is None or isinstance(torque_map, (str, Path)):
             torque_map = TorqueMap.load(torque_map or TORQUE_MAP)
         self.torque_map = torque_map
         self.drive = drive or Drive()
-        self.ideal_current_loop = bool(ideal_current_loop)
+        self.ideal_current_loop = check_flag("ideal_current_loop", ideal_current_loop)
         self.mjcf = Path(mjcf) if mjcf is not None else MJCF
         self.axes = scenario.axes
         self.n_steps = round(scenario.duration / timing.control_period)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import scipy.linalg
 
-from .params import check_range, whole_ratio
+from .params import check_fields, whole_ratio
 
 if TYPE_CHECKING:
     import control
@@ -53,11 +53,9 @@ class PlantModel:
     axis: str = "pitch"
 
     def __post_init__(self) -> None:
-        check_range("J", self.J, 1e-6, 10.0, "kg m^2")
-        check_range("B", self.B, 0.0, 100.0, "N m s/rad")
-        check_range("delay", self.delay, 0.0, 1.0, "s")
-        check_range("dt", self.dt, 1e-6, 0.1, "s")
-        check_range("torque_limit", self.torque_limit, 1e-6, 1e3, "N m")
+        check_fields(self, {"J": (1e-6, 10.0, "kg m^2"), "B": (0.0, 100.0, "N m s/rad"),
+                            "delay": (0.0, 1.0, "s"), "dt": (1e-6, 0.1, "s"),
+                            "torque_limit": (1e-6, 1e3, "N m")})
         whole_ratio("delay", self.delay, "dt", self.dt)
 
     @property

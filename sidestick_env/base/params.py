@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 
 def figure(default: Any, unit: str, source: str, note: str = "") -> Any:
@@ -33,9 +36,8 @@ class Timing:
         "MuJoCo semi-implicit Euler step; 2 per control period (see README, speed)")
 
     def __post_init__(self) -> None:
-        check_range("control_period", self.control_period, 1e-5, 0.1, "s")
-        check_range("delay", self.delay, 0.0, 1.0, "s")
-        check_range("physics_dt", self.physics_dt, 1e-6, self.control_period, "s")
+        check_fields(self, {"control_period": (1e-5, 0.1, "s"), "delay": (0.0, 1.0, "s")})
+        check_fields(self, {"physics_dt": (1e-6, self.control_period, "s")})
         self.delay_steps, self.substeps  # noqa: B018  (both must be whole numbers)
 
     @property
@@ -65,11 +67,11 @@ class Drive:
     ambient_temperature: float = figure(20.0, "degC", "assumed", "also the magnet temperature")
 
     def __post_init__(self) -> None:
-        check_range("bus_voltage", self.bus_voltage, 1.0, 1000.0, "V")
-        check_range("phase_inductance", self.phase_inductance, 1e-7, 1.0, "H")
-        check_range("current_bandwidth", self.current_bandwidth, 1.0, 1e5, "Hz")
-        check_range("thermal_resistance", self.thermal_resistance, 1e-3, 1e4, "K/W")
-        check_range("ambient_temperature", self.ambient_temperature, -60.0, 120.0, "degC")
+        check_fields(self, {"bus_voltage": (1.0, 1000.0, "V"),
+                            "phase_inductance": (1e-7, 1.0, "H"),
+                            "current_bandwidth": (1.0, 1e5, "Hz"),
+                            "thermal_resistance": (1e-3, 1e4, "K/W"),
+                            "ambient_temperature": (-60.0, 120.0, "degC")})
 
     @property
     def max_phase_voltage(self) -> float:
@@ -92,11 +94,49 @@ def describe(obj: Any, prefix: str = "") -> list[dict[str, Any]]:
     return rows
 
 
-def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    """A ValueError naming ``name``, the value and the allowed range unless lo <= value <= hi
-    (finite, a real number)."""
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or not lo <= value <= hi:
+def real(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a float if it is a real number (Python or numpy; a narrower numpy float
+    is read as the decimal it prints as, ``np.float32(1e-3)`` as 1e-3), else a TypeError
+    naming ``name`` (a bool, a string or None is not a number)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} = {value!r} is not a number{f' ({unit})' if unit else ''}")
+    if isinstance(value, np.floating) and value.dtype.itemsize < 8:
+        return float(str(value))
+    return float(value)
+
+
+def check_range(name: str, value: Any, lo: float, hi: float, unit: str) -> float:
+    """``value`` as a float (:func:`real`), or a ValueError naming ``name``, the value and the
+    allowed range unless it is finite and lo <= value <= hi."""
+    x = real(name, value, unit)
+    if not math.isfinite(x) or not lo <= x <= hi:
         raise ValueError(f"{name} = {value!r} {unit} is out of range: allowed {lo:g} to {hi:g} {unit}")
+    return x
+
+
+def check_fields(obj: Any, ranges: dict[str, tuple[float, float, str]], prefix: str = "") -> None:
+    """Check each named field of a (frozen) dataclass against its (lo, hi, unit) and store it
+    as a float."""
+    for name, (lo, hi, unit) in ranges.items():
+        object.__setattr__(obj, name, check_range(prefix + name, getattr(obj, name), lo, hi, unit))
+
+
+def check_type(name: str, value: Any, *kinds: type | None) -> Any:
+    """``value`` if it is an instance of one of ``kinds`` (``None`` allows None), else a
+    TypeError naming ``name`` and what is expected."""
+    types = tuple(type(None) if k is None else k for k in kinds)
+    if not isinstance(value, types):
+        expected = " or ".join("None" if k is None else k.__name__ for k in kinds)
+        raise TypeError(f"{name} = {value!r}: expected {expected}")
+    return value
+
+
+def check_flag(name: str, value: Any) -> bool:
+    """``value`` if it is a bool (Python or numpy), else a TypeError naming ``name`` (a string
+    such as "no" would otherwise count as True)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} = {value!r} must be True or False")
+    return bool(value)
 
 
 def whole_ratio(name: str, value: float, per_name: str, per: float) -> int:

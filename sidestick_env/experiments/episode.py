@@ -71,15 +71,45 @@ class Trajectory:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Trajectory":
+        """The trajectory :meth:`to_dict` wrote; ``ValueError`` naming what is wrong (a missing
+        part, a column whose length or width disagrees with the time and the axes)."""
+        if not isinstance(data, dict):
+            raise ValueError("trajectory: expected an object with meta, scenario, time, signals")
         if "scenario" not in data:
             raise ValueError("trajectory: no realized scenario (written by sidestick_env "
                              "< 0.2?); run the episode again")
-        return cls(time=np.asarray(data["time"], dtype=float),
-                   signals={k: np.asarray(v, dtype=float) for k, v in data["signals"].items()},
-                   scenario=Scenario.from_dict(data["scenario"]),
-                   telemetry={k: np.asarray(v, dtype=float)
-                              for k, v in data.get("telemetry", {}).items()},
-                   meta=data.get("meta", {}))
+        missing = [k for k in ("meta", "time", "signals") if k not in data]
+        if missing:
+            raise ValueError(f"trajectory: missing {', '.join(missing)}")
+        scenario = Scenario.from_dict(data["scenario"])
+        meta = data["meta"]
+        if not isinstance(meta, dict) or not all(
+                isinstance(meta.get(k), (int, float)) for k in ("dt", "delay")):
+            raise ValueError("trajectory: meta must hold the numbers dt and delay")
+        time = _array("time", data["time"])
+        if time.ndim != 1 or time.size == 0:
+            raise ValueError(f"trajectory: time must be a non-empty list of times, got shape "
+                             f"{time.shape}")
+        width = {AXIS: len(scenario.axes), ACTUATOR: len(AXES) * 2}
+
+        def columns(part: str, declared: bool) -> dict[str, np.ndarray]:
+            items = data.get(part, {})
+            if not isinstance(items, dict):
+                raise ValueError(f"trajectory: {part} must map names to columns")
+            out = {}
+            for name, values in items.items():
+                v = _array(f"{part}.{name}", values)
+                signal = BY_NAME.get(name) if declared else None
+                n = width.get(signal.per) if signal is not None else None
+                shape = (time.size,) if n is None else (time.size, n)
+                if v.shape != shape and not (signal is None and v.shape[:1] == shape):
+                    raise ValueError(f"trajectory: {part}.{name} has shape {v.shape}, "
+                                     f"expected {shape} (the time and the axes {scenario.axes})")
+                out[name] = v
+            return out
+
+        return cls(time=time, signals=columns("signals", True), scenario=scenario,
+                   telemetry=columns("telemetry", False), meta=meta)
 
     def save(self, path: str | Path) -> Path:
         return files.write(path, self.to_dict())
@@ -90,6 +120,14 @@ class Trajectory:
             return cls.from_dict(files.read(path, "trajectory"))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"trajectory file {path}: {exc}") from None
+
+
+def _array(what: str, values: Any) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"trajectory: {what} must be numbers in a regular (rectangular) "
+                         f"list") from None
 
 
 def run_episode(env, policy, seed: int | None = None,

@@ -38,16 +38,42 @@ class Materials:
     winding_max_temperature: float = 140.0  # degC, epoxy class (paper)
 
     def violations(self) -> list[str]:
-        """Every figure that is not a finite number of the right sign, by name."""
+        """Every figure that is not a finite number within its physical range, by name."""
         out = []
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            signed = f.name.endswith("tempco") or f.name.endswith("temperature")
+            lo, hi, unit = MATERIAL_RANGES[f.name]
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                    and (signed or v > 0)):
-                out.append(f"materials.{f.name} = {v!r} must be a finite "
-                           f"{'number' if signed else 'positive number'}")
+                    and lo <= v <= hi):
+                out.append(f"materials.{f.name} = {v!r} {unit} is out of range: allowed "
+                           f"{lo:g} to {hi:g} {unit}")
         return out
+
+
+# Physical ranges of the material figures (lo, hi, unit): any magnet from bonded ferrite to
+# SmCo and NdFeB, copper or aluminium windings, any insulation class.
+MATERIAL_RANGES: dict[str, tuple[float, float, str]] = {
+    "remanence": (0.1, 1.6, "T"),
+    "remanence_tempco": (-0.01, 0.0, "1/K"),
+    "magnet_density": (1000.0, 12000.0, "kg/m^3"),
+    "magnet_max_temperature": (20.0, 500.0, "degC"),
+    "yoke_density": (1000.0, 20000.0, "kg/m^3"),
+    "copper_resistivity": (1e-9, 1e-6, "ohm m"),
+    "copper_tempco": (0.0, 0.01, "1/K"),
+    "copper_density": (1000.0, 20000.0, "kg/m^3"),
+    "copper_specific_heat": (100.0, 5000.0, "J/(kg K)"),
+    "epoxy_density": (500.0, 5000.0, "kg/m^3"),
+    "epoxy_specific_heat": (100.0, 5000.0, "J/(kg K)"),
+    "winding_max_temperature": (20.0, 500.0, "degC"),
+}
+
+
+# Upper limits of the figures the box constraints do not bound (value, unit)
+DESIGN_LIMITS: dict[str, tuple[float, str]] = {
+    "box_length": (1.0, "m"), "box_height": (1.0, "m"), "box_depth": (1.0, "m"),
+    "wire_area": (1e-4, "m^2"), "max_fill_factor": (1.0, ""),
+    "rated_current_density": (5e7, "A/m^2"), "turns_per_phase": (100000, ""),
+}
 
 
 @dataclass(frozen=True)
@@ -261,6 +287,11 @@ class ActuatorDesign:
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0,
                  f"{name} = {v!r} must be a finite positive number")
+        for name, (hi, unit) in DESIGN_LIMITS.items():
+            v = getattr(self, name)
+            unit = f" {unit}" if unit else ""
+            need(not isinstance(v, (int, float)) or not v > hi,
+                 f"{name} = {v!r}{unit} is out of range: allowed up to {hi:g}{unit}")
         for name in ("gap", "yoke_thickness"):
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0,

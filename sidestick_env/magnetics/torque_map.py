@@ -24,6 +24,7 @@ from .design import ActuatorDesign
 
 FORMAT = "sidestick-torque-map/1"
 MAP_RANGE = 20 * DEG  # 2 deg beyond the +-18 deg mechanical stops
+MAX_RATED_TORQUE = 500.0  # N m per actuator: the axis limit (two) stays within 1000 N m
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,10 +61,20 @@ class TorqueMap:
         if torque.shape != (theta.size, i_q.size) or not np.all(np.isfinite(torque)):
             raise ValueError(f"torque map: torque must be finite with shape "
                              f"({theta.size}, {i_q.size}), got {torque.shape}")
-        if not (math.isfinite(self.rated_current) and self.rated_current > 0):
+        if np.max(np.abs(theta)) > math.pi:
+            raise ValueError(f"torque map: theta spans {theta[0]:g} to {theta[-1]:g}: beyond "
+                             f"+-pi, these look like degrees; theta is in rad")
+        need = max(MAP_RANGE, self.travel)
+        if theta[0] > -need + 1e-9 or theta[-1] < need - 1e-9:
+            raise ValueError(f"torque map: theta spans {theta[0] / DEG:.3g} to "
+                             f"{theta[-1] / DEG:.3g} deg: it must cover +-{need / DEG:g} deg "
+                             f"(the +-18 deg stops and a margin), not be extrapolated")
+        if not (isinstance(self.rated_current, (int, float)) and math.isfinite(self.rated_current)
+                and self.rated_current > 0):
             raise ValueError(f"torque map: rated_current = {self.rated_current!r} A must be > 0")
         if self.rated_current > i_q[-1] + 1e-12 or -self.rated_current < i_q[0] - 1e-12:
-            raise ValueError("torque map: the i_q grid must cover +- rated_current")
+            raise ValueError(f"torque map: the i_q grid ({i_q[0]:g} to {i_q[-1]:g} A) must "
+                             f"cover +- rated_current = {self.rated_current:g} A")
         kd = None if self.kd is None else np.asarray(self.kd, dtype=float)
         if kd is not None and kd.shape != theta.shape:
             raise ValueError("torque map: kd must have one value per theta")
@@ -80,6 +91,11 @@ class TorqueMap:
                              atol=1e-12 * float(np.abs(torque).max() or 1.0))
         object.__setattr__(self, "_kq", kq.tolist())
         object.__setattr__(self, "lookup", self._linear if linear else self._bilinear)
+        rated = self.rated_torque
+        if not 0 < rated <= MAX_RATED_TORQUE:
+            raise ValueError(f"torque map: rated torque (mean Kt over the travel at rated "
+                             f"current) = {rated:.4g} N m: allowed above 0 (torque rising with "
+                             f"i_q) up to {MAX_RATED_TORQUE:g} N m")
 
     # --- lookup --------------------------------------------------------------------------
     def __call__(self, theta: float, i_q: float) -> float:
@@ -216,10 +232,12 @@ class TorqueMap:
         if missing:
             raise ValueError(f"torque map file {path}: missing field(s) {sorted(missing)}")
         try:
-            return cls(theta=data["theta"], i_q=data["i_q"], torque=data["torque"],
+            tmap = cls(theta=data["theta"], i_q=data["i_q"], torque=data["torque"],
                        rated_current=float(data["rated_current"]), kd=data.get("kd"),
                        design=data.get("design"), method=data.get("method", ""),
                        version=data.get("code_version", ""),
                        travel=float(data.get("travel", TRAVEL)))
+            tmap.actuator_design()   # the design it records must be valid too
+            return tmap
         except (TypeError, ValueError) as exc:
             raise ValueError(f"torque map file {path}: {exc}") from None
