@@ -9,7 +9,11 @@ hot loop: see DESIGN §8). Within the period:
   and ``v_d = -p w L i``, exceeds the bus limit ``V_bus / sqrt(3)``, the winding follows its RL
   response at the limit instead (counted);
 * the delivered torque is the map at the rotor angle and the period-mean current;
-* the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``.
+* the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``; each
+  period that ends above the insulation limit (the design's ``winding_max_temperature``) is
+  counted (``over_temperature``). The magnets have no thermal node: they are taken at the
+  ambient temperature (``magnets_hot`` if that is above their ``magnet_max_temperature``).
+  Nothing derates the current yet.
 
 Resistance, heat capacity, pole pairs and rated current come from the design recorded in the
 torque map; the drive figures from :class:`~sidestick_env.base.params.Drive`.
@@ -24,6 +28,14 @@ import math
 from .magnetics.design import ActuatorDesign
 from .magnetics.torque_map import TorqueMap
 from .base.params import Drive
+
+
+UNSTABLE_CURRENT = 10.0   # x rated: a period-mean current this far beyond rated is numerical
+
+
+class ActuatorUnstable(ArithmeticError):
+    """The period-by-period actuator model went unstable (its reason names the actuator's
+    figures); raised only from the rare voltage-limited branch, so the hot loop pays nothing."""
 
 
 class PMSM:
@@ -43,6 +55,8 @@ class PMSM:
         self.alpha_cu = design.materials.copper_tempco
         self.pole_pairs = design.pole_pairs
         self.heat_capacity = design.winding_heat_capacity
+        self.winding_limit = design.materials.winding_max_temperature
+        self.magnets_hot = drive.ambient_temperature > design.materials.magnet_max_temperature
         self.ke = 2.0 / 3.0 * self.kt  # q-axis back-EMF per rad/s (amplitude-invariant dq)
         tau = 1.0 / (2 * math.pi * drive.current_bandwidth)
         self._a = math.exp(-dt / tau)
@@ -57,7 +71,9 @@ class PMSM:
         # current, at ambient) under zero demand delivers exactly zero and stays idle, so the
         # plant need not step it
         zero = [abs(torque_map(t, 0.0)) for t in torque_map.theta.tolist()]
-        self._idle_torque_free = max(zero) <= 1e-12 * self.torque_limit
+        # (an ambient above the winding's limit: it is stepped all the same, to be counted)
+        self._idle_torque_free = (max(zero) <= 1e-12 * self.torque_limit
+                                  and drive.ambient_temperature <= self.winding_limit)
         self.reset()
 
     def reset(self) -> None:
@@ -68,6 +84,7 @@ class PMSM:
         self.torque = 0.0
         self.current_limited = 0
         self.voltage_limited = 0
+        self.over_temperature = 0
 
     @property
     def resistance(self) -> float:
@@ -79,6 +96,7 @@ class PMSM:
         self.i_q, self.i_mean, self.temperature = other.i_q, other.i_mean, other.temperature
         self.torque = other.torque
         self.current_limited, self.voltage_limited = other.current_limited, other.voltage_limited
+        self.over_temperature = other.over_temperature
         self.idle = other.idle
 
     def step(self, demand: float, theta: float, omega: float) -> float:
@@ -110,6 +128,8 @@ class PMSM:
         self.i_mean = i_mean
         self.temperature = temp = temp + self._dt_c * (
             1.5 * res * i_mean * i_mean - (temp - amb) * self._cool)
+        if temp > self.winding_limit:
+            self.over_temperature += 1
         self.idle = i1 == 0.0 and temp == amb and self._idle_torque_free
         self.torque = t = self._lookup(theta, i_mean)
         return t
@@ -129,4 +149,12 @@ class PMSM:
             lo, hi = (i0, i_ref) if i0 < i_ref else (i_ref, i0)
             i1 = min(max(i1, lo), hi)
             i_mean = min(max(i_mean, lo), hi)
+        if not abs(i_mean) <= UNSTABLE_CURRENT * self.i_max:
+            # back-EMF braking at the bus limit, explicit from one period to the next: with a
+            # stiff machine (large Kt^2 / R against the inertia) it overshoots and grows
+            raise ActuatorUnstable(
+                f"a period-mean current of {i_mean:.3g} A, {abs(i_mean) / self.i_max:.3g} x "
+                f"rated, at the bus voltage limit (back-EMF {e:.3g} V): the period-by-period "
+                f"model is unstable for this machine (Kt {self.kt:.3g} N m/A, R {res:.3g} ohm) "
+                f"at T_s = {self.dt:g} s")
         return i1, i_mean

@@ -82,8 +82,11 @@ class SidestickEnv(gym.Env):
 
     ## Episode end
 
-    Truncation when the scenario's duration has elapsed (``duration / T_s`` steps); no
-    termination.
+    Truncation when the scenario's duration has elapsed (``duration / T_s`` steps).
+    Termination only if the simulation diverges (MuJoCo's instability warnings: a NaN,
+    infinite or huge state, acceleration or control; or a non-finite state): never a silent
+    reset. ``info["termination"]`` then names the reason, and the state it can no longer
+    know is NaN (observation, angles, rates and reward of that step).
 
     ## Info
 
@@ -204,8 +207,10 @@ class SidestickEnv(gym.Env):
 
     def step(self, action):
         sim = self.sim
-        if not 0 <= sim.k < sim.n_steps:
+        if not 0 <= sim.k < sim.end:
             raise RuntimeError("call reset() before step()" if sim.k < 0 else
+                               f"the episode terminated ({sim.termination}): call reset()"
+                               if sim.terminated else
                                f"the episode ended at {self.scenario.duration} s: call reset()")
         u = self._check_action(action)
         sim.step(u[0], u[1])
@@ -215,7 +220,7 @@ class SidestickEnv(gym.Env):
         for i in self._ax:
             e = ref[i] - angles[i]
             reward -= e * e
-        return self._observation(), reward, False, sim.done, self._info()
+        return self._observation(), reward, sim.terminated, sim.done, self._info()
 
     def _check_action(self, action) -> list[float]:
         if type(action) is not np.ndarray:
@@ -246,6 +251,13 @@ class SidestickEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         return dict(self.sim.values)   # a copy: what the user does to it stays theirs
+
+    def __getstate__(self) -> dict:
+        """Copies and pickles carry the episode on (the plant re-takes its MuJoCo views); a
+        renderer is not copied (made again on the next render)."""
+        state = self.__dict__.copy()
+        state["_renderer"] = state["_renderer_plant"] = None
+        return state
 
     def render(self):
         if self.render_mode != "rgb_array":

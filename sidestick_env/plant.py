@@ -11,6 +11,7 @@ May import: base, magnetics, actuator, MuJoCo.
 
 from __future__ import annotations
 
+import array
 import functools
 import math
 from dataclasses import dataclass
@@ -19,13 +20,17 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .actuator import PMSM
+from .actuator import PMSM, ActuatorUnstable
 from .base.assets import MJCF
 from .base.params import Drive, Timing, check_fields
 from .base.units import ACTUATORS, AXES
 from .magnetics.torque_map import TorqueMap
 
 _MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
+# MuJoCo's warnings of a simulation gone bad (it then resets the state, or zeroes the ctrl)
+_UNSTABLE = {what: int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{what.upper()}"))
+             for what in ("qpos", "qvel", "qacc", "ctrl")}
+_CLEAN = memoryview(array.array("i", [0] * len(_UNSTABLE)))
 
 
 def axis_torque_limit(torque_map: TorqueMap) -> float:
@@ -138,13 +143,37 @@ class Plant:
         self.actuators = [PMSM(torque_map, drive, timing.control_period, ideal_current_loop)
                           for _ in ACTUATORS]
         self.torque_limit = axis_torque_limit(torque_map)
+        self.magnets_hot = sum(a.magnets_hot for a in self.actuators)   # actuators, 0 to 4
         m = self.model
         self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
         self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]
         self._ctrl = [int(m.actuator(a).id) for a in ACTUATORS]
-        d = self.data  # MjData hands out a new array view per attribute access: keep them
-        self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        self._bind()
         self.reset()
+
+    def _bind(self) -> None:
+        """Take the views into MjData the hot loop uses (MjData hands out a new view per
+        attribute access: keep them; a copy of the plant must take its own)."""
+        d = self.data
+        self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        self._warnings = [d.warning[w] for w in _UNSTABLE.values()]
+        # the counters of _UNSTABLE as one live view: comparing it with zeros is the cheapest
+        # exact test that none has fired (a quarter of the cost of four struct accesses)
+        first = min(_UNSTABLE.values())
+        assert sorted(_UNSTABLE.values()) == list(range(first, first + len(_UNSTABLE)))
+        self._unstable = memoryview(d.warning.number)[first:first + len(_UNSTABLE)]
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for name in ("_qpos", "_qvel", "_ctrl_arr", "_frc_arr", "_warnings", "_unstable",
+                     "_visual"):
+            state.pop(name)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._visual = None
+        self._bind()
 
     def visual(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The model with its visual geoms, posed as the plant is now (for rendering)."""
@@ -166,15 +195,20 @@ class Plant:
         self._head = 0
         self.applied = (0.0, 0.0)   # delayed demand reaching the actuators, N m per axis
         self.saturated = 0          # control periods with a demand beyond the axis limit
-        self.state()
+        self.diverged = ""          # why the simulation cannot go on ("" while it can)
+        self._read()
 
-    def state(self) -> tuple[float, float, float, float]:
-        """True (pitch, roll, pitch rate, roll rate), rad and rad/s."""
+    def _read(self) -> None:
+        """Take the true angles and rates (rad, rad/s) from MuJoCo, and check that the
+        simulation is sound: none of MuJoCo's instability warnings has fired and the state is
+        finite (else :meth:`_diverge`)."""
         q, v = self._qpos.tolist(), self._qvel.tolist()
         qa, va = self._qadr, self._vadr
-        self.angles = (q[qa[0]], q[qa[1]])
-        self.rates = (v[va[0]], v[va[1]])
-        return self.angles + self.rates
+        self.angles = a = (q[qa[0]], q[qa[1]])
+        self.rates = r = (v[va[0]], v[va[1]])
+        x = a[0] + a[1] + r[0] + r[1]
+        if self._unstable != _CLEAN or x - x:   # a warning, or a NaN or infinity (x - x: NaN)
+            self._diverge()
 
     def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float) -> None:
         """One control period: torque demands and load torques (N m) per axis."""
@@ -194,15 +228,39 @@ class Plant:
         a = self.actuators
         ctrl = self._ctrl_arr
         c = self._ctrl
-        if up != 0.0 or not (a[0].idle and a[1].idle):
-            ctrl[c[0]], ctrl[c[1]] = _pair(a[0], a[1], 0.5 * up, self.angles[0], self.rates[0])
-        if ur != 0.0 or not (a[2].idle and a[3].idle):
-            ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1], self.rates[1])
+        try:
+            if up != 0.0 or not (a[0].idle and a[1].idle):
+                ctrl[c[0]], ctrl[c[1]] = _pair(a[0], a[1], 0.5 * up, self.angles[0],
+                                               self.rates[0])
+            if ur != 0.0 or not (a[2].idle and a[3].idle):
+                ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1],
+                                               self.rates[1])
+        except ActuatorUnstable as exc:
+            self.diverged = f"actuator_instability: {exc}"
+            self.angles = self.rates = (math.nan, math.nan)
+            return
         frc = self._frc_arr
         frc[self._vadr[0]] = -load_pitch
         frc[self._vadr[1]] = -load_roll
         mujoco.mj_step(self.model, self.data, self.n_sub)
-        self.state()
+        self._read()
+
+    def _diverge(self) -> None:
+        """Name why the simulation cannot go on, and make the state NaN: MuJoCo reset it (or
+        it is not finite), so the true state is lost."""
+        for (what, warning), stat in zip(_UNSTABLE.items(), self._warnings):
+            if stat.number:
+                i = stat.lastinfo
+                ids, names = (self._ctrl, ACTUATORS) if what == "ctrl" else (self._vadr, AXES)
+                where = names[ids.index(i)] if i in ids else f"index {i}"
+                self.diverged = (f"mujoco_instability: a NaN, infinite or huge {what} "
+                                 f"({where}; MuJoCo's warning "
+                                 f"{mujoco.mjtWarning(warning).name}: it "
+                                 f"{'ignored the ctrl' if what == 'ctrl' else 'reset its state'})")
+                break
+        else:
+            self.diverged = f"non_finite_state: angle {self.angles}, rate {self.rates}"
+        self.angles = self.rates = (math.nan, math.nan)
 
 
 def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:

@@ -3,7 +3,10 @@
 :class:`Simulation` holds the plant (MuJoCo gimbal, PMSM actuators, input delay), the
 scenario's schedule (references and loads per period) and the sensor noise. :meth:`reset`
 realizes the scenario (for ``random``: a draw from the given generator) and rebuilds the MuJoCo
-model only when the true plant changes; :meth:`step` advances one control period. After either,
+model only when the true plant changes; :meth:`step` advances one control period. If the
+simulation diverges (MuJoCo's instability warnings, or a non-finite state), the episode
+terminates there: :attr:`terminated`, the reason in :attr:`termination` (the signal of that
+name), the state NaN. After either,
 :attr:`~Simulation.values` maps every simulated signal of
 :data:`~sidestick_env.base.signals.SIGNALS` to its value: the state at t_k and what the last
 period did (a float, or a tuple per axis in the order pitch, roll, or per actuator in the order
@@ -16,6 +19,7 @@ May import: base, magnetics, plant, scenarios.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +35,7 @@ from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parame
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
+CHUNK = 4096   # control periods of schedule and noise made at a time (memory bounded)
 NAMES = tuple(s.name for s in SIMULATED)
 
 
@@ -65,27 +70,36 @@ class Simulation:
         self.torque_limit = axis_torque_limit(torque_map)
         self.plant: Plant | None = None
         self.realized: Scenario | None = None
+        self._noise_rng: np.random.Generator | None = None
         self._truth: dict[str, tuple[float, float]] | None = None
         if scenario.randomize is None:
             self._build(scenario)
         self.k = -1
+        self.end = self.n_steps   # the last period + 1: n_steps, or earlier if terminated
+        self.terminated, self.termination = False, ""
         self.values: dict[str, Any] = {}
 
     # --- episode -------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
-        """Start an episode: realize the scenario with ``rng`` (then draw the noise from it)."""
+        """Start an episode: realize the scenario with ``rng`` (then draw the noise from it).
+
+        The noise of the whole episode is one (n_steps + 1, 4) standard normal draw from
+        ``rng``, made in chunks as the episode runs (from a copy of ``rng`` taken here, while
+        ``rng`` itself is advanced past the whole draw): the same numbers as one draw, in
+        memory bounded by :data:`CHUNK`, and ``rng`` left where one draw leaves it.
+        """
         scenario = self.scenario.realize(rng)
-        self._build(scenario)
-        self.plant.reset()
+        self._noise_rng = None
         noise = scenario.noise
         if noise.angle > 0 or noise.rate > 0:
-            z = rng.standard_normal((self.n_steps + 1, 2 * len(AXES)))
-            z[:, 0::2] *= noise.angle
-            z[:, 1::2] *= noise.rate
-            self._noise = z.tolist()
-        else:
-            self._noise = None
+            self._noise_rng = copy.deepcopy(rng)
+            for k0 in range(0, self.n_steps + 1, CHUNK):
+                rng.standard_normal((min(CHUNK, self.n_steps + 1 - k0), 2 * len(AXES)))
+        self._build(scenario)
+        self.plant.reset()
         self.k = 0
+        self.end = self.n_steps
+        self.terminated, self.termination = False, ""
         self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
@@ -93,10 +107,19 @@ class Simulation:
         scenario does not control)."""
         plant = self.plant
         before = plant.saturated
-        load = self._load[self.k]
+        self._applied_load = load = self._load[self.k - self._k0]
         plant.step(u_pitch, u_roll, load[0], load[1])
         self.k += 1
+        if plant.diverged:
+            self._terminate()
         self._update((u_pitch, u_roll), plant.saturated > before)
+
+    def _terminate(self) -> None:
+        """The simulation diverged in the last period: the episode ends here (:attr:`end`),
+        with the reason in :attr:`termination`."""
+        t0 = (self.k - 1) * self.timing.control_period
+        self.terminated, self.end = True, self.k
+        self.termination = f"{self.plant.diverged}, in the period from t = {t0:.6g} s"
 
     @property
     def done(self) -> bool:
@@ -107,8 +130,11 @@ class Simulation:
         """:attr:`values` after a reset or a step: how each declared signal is computed."""
         k, p = self.k, self.plant
         a0, a1, a2, a3 = p.actuators
-        ref = self._ref[k]
-        nz = self._noise[k] if self._noise is not None else _NO_NOISE
+        if k >= self._k1:
+            self._chunk(k)
+        i = k - self._k0
+        ref = self._ref[i]
+        nz = self._noise[i] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
         self.values = {
             "time": k * self.timing.control_period,
@@ -121,7 +147,7 @@ class Simulation:
             "demand": demand,
             "applied": p.applied,
             "delivered_torque": (a0.torque + a1.torque, a2.torque + a3.torque),
-            "load_torque": self._load[k - 1 if k else 0],
+            "load_torque": self._applied_load,
             "actuator_torque": (a0.torque, a1.torque, a2.torque, a3.torque),
             "i_q": (a0.i_mean, a1.i_mean, a2.i_mean, a3.i_mean),
             "temperature": (a0.temperature, a1.temperature, a2.temperature, a3.temperature),
@@ -131,6 +157,10 @@ class Simulation:
             + a3.current_limited,
             "voltage_limited": a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
             + a3.voltage_limited,
+            "over_temperature": a0.over_temperature + a1.over_temperature
+            + a2.over_temperature + a3.over_temperature,
+            "magnet_over_temperature": k * p.magnets_hot,   # magnets at ambient: constant
+            "termination": self.termination,
         }
 
     # --- construction --------------------------------------------------------------------
@@ -140,12 +170,27 @@ class Simulation:
                                self.ideal_current_loop, self.mjcf)
             self._truth = None
         self.realized = scenario
-        t = np.arange(self.n_steps + 1) * self.timing.control_period
-        s = scenario.sample(t)
+        self._chunk(0)
+        self._applied_load = self._load[0]
+
+    def _chunk(self, k0: int) -> None:
+        """Schedule and noise of periods k0 to k0 + CHUNK (at most to n_steps), as Python
+        floats (the hot loop reads them): the values a whole-episode precomputation gives."""
+        k1 = min(k0 + CHUNK, self.n_steps + 1)
+        t = np.arange(k0, k1) * self.timing.control_period
+        s = self.realized.sample(t)
         # per step k: (pitch ref, pitch ref rate, roll ref, roll ref rate) and (pitch, roll) load
         self._ref = np.stack([s[f"{a}_{x}"] for a in AXES for x in ("ref", "ref_rate")],
                              axis=1).tolist()
         self._load = [tuple(x) for x in np.stack([s[f"{a}_load"] for a in AXES], axis=1).tolist()]
+        self._noise = None
+        if self._noise_rng is not None:
+            noise = self.realized.noise
+            z = self._noise_rng.standard_normal((k1 - k0, 2 * len(AXES)))
+            z[:, 0::2] *= noise.angle
+            z[:, 1::2] *= noise.rate
+            self._noise = z.tolist()
+        self._k0, self._k1 = k0, k1
 
     # --- models --------------------------------------------------------------------------
     def nominal_model(self, axis: str) -> PlantModel:

@@ -129,7 +129,8 @@ def test_info_trajectory_recording_and_docs_come_from_the_one_table(make_env):
     _, info = env.reset(seed=0)
     assert list(info) == [s.name for s in SIMULATED]
     traj = run_episode(env, controllers.LQR(), seed=0)
-    assert set(traj.signals) == {s.name for s in BY_NAME.values()} - {"time"}
+    assert set(traj.signals) == {s.name for s in BY_NAME.values() if not s.text} - {"time"}
+    assert traj.meta["termination"] is None   # a text signal: in the meta, not a column
     for name, values in traj.signals.items():
         s = BY_NAME[name]
         expected = {AXIS: (len(traj), 2), ACTUATOR: (len(traj), 4)}.get(s.per, (len(traj),))

@@ -43,6 +43,7 @@ class Signal:
     shown: bool = True
     logged: bool = False
     source: str = SIM
+    text: bool = False           # a string (in info and a trajectory's meta), not a column
 
     def __post_init__(self) -> None:
         if self.per not in (ONE, AXIS, ACTUATOR):
@@ -98,12 +99,25 @@ SIGNALS: tuple[Signal, ...] = (
     S("saturation_count", "periods", ONE, "periods saturated so far this episode"),
     S("current_limited", "periods", ONE, "actuator periods limited to rated current so far"),
     S("voltage_limited", "periods", ONE, "actuator periods limited by the bus voltage so far"),
+    S("over_temperature", "periods", ONE, "actuator periods ended with the winding above its "
+      "insulation limit (the design's `winding_max_temperature`, 140 degC for the reference) "
+      "so far"),
+    S("magnet_over_temperature", "periods", ONE, "actuator periods with the magnets above "
+      "their demagnetisation limit (`magnet_max_temperature`, 165 degC) so far; the model "
+      "holds the magnets at the ambient temperature (no thermal node of their own yet)"),
+    S("termination", "", ONE, "why the episode ended early, empty while it runs: "
+      "`mujoco_instability: ...` (MuJoCo met a NaN, infinite or huge qpos, qvel, qacc or ctrl "
+      "and reset or ignored it), `actuator_instability: ...` (a current far beyond rated: the "
+      "actuator model is unstable for that machine) or `non_finite_state: ...`; the state "
+      "signals are then NaN",
+      text=True),
     S("reward", "rad^2", ONE, "-sum over the controlled axes of (r - theta)^2 after the period",
       group="reward", source=ENV),
 )
 del S
 BY_NAME: dict[str, Signal] = {s.name: s for s in SIGNALS}
 SIMULATED: tuple[Signal, ...] = tuple(s for s in SIGNALS if s.source == SIM)
+COUNTS: tuple[str, ...] = tuple(s.name for s in SIGNALS if s.unit == "periods")  # to date
 
 # What a policy observes of each controlled axis, in this order (``obs[4 i + j]``).
 OBSERVATION: tuple[str, ...] = ("measured_angle", "measured_rate", "reference", "reference_rate")
@@ -114,6 +128,7 @@ def markdown(signals: Iterable[Signal], shape: bool = True) -> str:
     rows = ["| name | unit | shape | when | description |", "|---|---|---|---|---|"]
     for s in signals:
         per = {ONE: "1", AXIS: "per axis", ACTUATOR: "per actuator"}[s.per] if shape else ""
+        per = "1 (text)" if s.text and shape else per
         when = "at t_k" if s.at == STATE else "over the period"
         rows.append(f"| `{s.name}` | {s.unit or '-'} | {per} | {when} | {s.description} |")
     return "\n".join(rows)

@@ -128,11 +128,12 @@ def claims(comp: Comparison) -> list[Claim]:
     m = comp.metrics
 
     def have(scenario: str, *names: str) -> bool:
-        return scenario in m and all(n in m[scenario] for n in names)
+        return scenario in m and all(n in m[scenario] and not m[scenario][n]["terminated"]
+                                     for n in names)
 
     def missing(text: str, scenario: str, names: Iterable[str]) -> None:
         out.append(Claim(text, scenario, "", "", "not evaluated",
-                         f"needs {', '.join(names)} on {scenario}"))
+                         f"needs {', '.join(names)} on {scenario}, run to its end"))
 
     s = "nominal_step"
     if have(s, PROPOSED, LQR, CAMACHO):

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..base import files
 from ..base.policy import PerAxis, as_policy
-from ..base.signals import ACTUATOR, AXIS, BY_NAME, SIMULATED, STATE, Signal
+from ..base.signals import ACTUATOR, AXIS, BY_NAME, COUNTS, SIMULATED, STATE, Signal
 from ..base.units import AXES
 from ..scenarios import Scenario
 
@@ -57,6 +57,12 @@ class Trajectory:
     def axes(self) -> tuple[str, ...]:
         """The controlled axes (the columns of per-axis signals)."""
         return self.scenario.axes
+
+    @property
+    def termination(self) -> str | None:
+        """Why the episode ended early (the simulation diverged), or None if it ran to its
+        end."""
+        return self.meta.get("termination")
 
     def signal(self, name: str) -> Signal:
         """The description of a column (its unit, shape, meaning, drawing)."""
@@ -138,7 +144,8 @@ def run_episode(env, policy, seed: int | None = None,
     ``__call__``). A single-axis policy on a multi-axis scenario gets one copy per axis
     (:class:`PerAxis`). After its reset the policy is told the true plant
     (``observe_truth``, a no-op unless it is an oracle). ``progress(k, n)`` is called every
-    100 steps.
+    100 steps. An episode that terminates (the simulation diverged) ends there: the
+    trajectory holds the periods that ran, and :attr:`Trajectory.termination` says why.
     """
     base = env.unwrapped
     obs, info = env.reset(seed=seed)
@@ -187,7 +194,8 @@ def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
     n = len(rewards)
     ax = [AXES.index(a) for a in base.axes]
     states, periods = records[:n], records[1:n + 1]
-    signals = {s.name: column(states if s.at == STATE else periods, s, ax) for s in SIMULATED}
+    signals = {s.name: column(states if s.at == STATE else periods, s, ax)
+               for s in SIMULATED if not s.text}
     signals["reward"] = np.asarray(rewards, dtype=float)
     time = signals.pop("time")
     names = list(dict.fromkeys(key for row in tel for key in row))
@@ -202,9 +210,8 @@ def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
         "dt": base.timing.control_period,
         "delay": base.timing.delay,
         "torque_limit": base.torque_limit,
-        "saturation_count": int(signals["saturation_count"][-1]),
-        "current_limited": int(signals["current_limited"][-1]),
-        "voltage_limited": int(signals["voltage_limited"][-1]),
+        **{name: int(signals[name][-1]) for name in COUNTS},
+        "termination": periods[-1]["termination"] or None,
         "assumptions": base.assumptions(),
         "signals": {name: s.row() for name, s in described.items()},
     }

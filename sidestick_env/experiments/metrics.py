@@ -38,6 +38,9 @@ METRICS: dict[str, tuple[str, str]] = {
     "max_torque": ("max |u| demanded", "N m"),
     "max_delivered": ("max |T| delivered", "N m"),
     "saturation_count": ("periods saturated", ""),
+    "over_temperature": ("actuator periods above the winding limit", ""),
+    "magnet_over_temperature": ("actuator periods above the magnet limit", ""),
+    "terminated": ("ended early: the simulation diverged", ""),
 }
 
 
@@ -56,7 +59,9 @@ def _settle(t: np.ndarray, err: np.ndarray, band: float, start: float = 0.0) -> 
 
 def compute(traj: Trajectory, axis: str | None = None) -> dict[str, Any]:
     """Metrics of one axis of a trajectory (default: its first controlled axis), against the
-    trajectory's own realized scenario (its reference and load)."""
+    trajectory's own realized scenario (its reference and load). Over-temperature is counted
+    as the periods say; a terminated episode (the simulation diverged) is measured over the
+    periods that ran and says so (``terminated``: the reason, else None)."""
     axes = traj.axes
     axis = axis or axes[0]
     if axis not in axes:
@@ -110,7 +115,9 @@ def compute(traj: Trajectory, axis: str | None = None) -> dict[str, Any]:
     out["total_variation"] = float(np.sum(np.abs(np.diff(u))))
     out["max_torque"] = float(np.max(np.abs(u)))
     out["max_delivered"] = float(np.max(np.abs(traj["delivered_torque"][:, j])))
-    out["saturation_count"] = int(traj.meta.get("saturation_count", 0))
+    for name in ("saturation_count", "over_temperature", "magnet_over_temperature"):
+        out[name] = int(traj.meta.get(name, 0))
+    out["terminated"] = traj.termination
     return out
 
 

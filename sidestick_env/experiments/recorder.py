@@ -58,11 +58,11 @@ class RerunRecorder(gym.Wrapper):
             raise ValueError("RerunRecorder: give a path or a recording, not both")
         if int(flush_every) < 1:
             raise ValueError(f"flush_every = {flush_every}: must be >= 1 step")
-        names = list(BY_NAME) if signals is None else list(signals)
-        names = [n for n in names if n != "time"]
-        unknown = [s for s in names if s not in BY_NAME]
+        series = [s.name for s in BY_NAME.values() if not s.text and s.name != "time"]
+        names = series if signals is None else [n for n in signals if n != "time"]
+        unknown = [s for s in names if s not in series]
         if unknown:
-            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {list(BY_NAME)}")
+            raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {series}")
         self._owned = path is not None
         if path is not None:
             self._file = rec_.FileRecording(path, name=f"{name} on Sidestick-v0")
