@@ -55,14 +55,20 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--blocks", type=int, default=9, help="timed episodes per child")
     ap.add_argument("--scenario", default="nominal_step")
+    ap.add_argument("--this", default=None, help="git revision to measure instead of the "
+                    "working tree (so that edits made meanwhile do not mix in)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        base = Path(tmp) / "base"
-        base.mkdir()
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.base],
-                                 capture_output=True, check=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
-        trees = {"this checkout": ROOT, args.base: base}
+        def export(rev: str) -> Path:
+            tree = Path(tmp) / rev.replace("/", "_")
+            tree.mkdir()
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev],
+                                     capture_output=True, check=True).stdout
+            subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+            return tree
+
+        this = ROOT if args.this is None else export(args.this)
+        trees = {"this checkout": this, args.base: export(args.base)}
         results: dict[str, list[float]] = {name: [] for name in trees}
         for _ in range(args.rounds):
             for name, tree in trees.items():
