@@ -18,7 +18,11 @@ A_c = G - H K, on the error of the predicted state, x~(k) = x_hat(k+d) - x_ref(k
   ``rho`` (``rho_source="fixed"``). With rho = 0 the law is the LQR law: no integral action,
   so a load is rejected only as far as rho > 0;
 * reaching condition (eq. 35): ``|K H u_sw| <= |sigma|``, checked every step (telemetry
-  ``reaching_ok``) and counted.
+  ``reaching_ok``) and counted;
+* anti-windup (ours): beyond ``|sigma| = SIGMA_MAX x`` the axis torque limit (about 19 N m)
+  the surface's sum only integrates back toward zero (conditional integration). Under a
+  constant load the Smith predictor's bias would otherwise wind sigma up without bound
+  (``aosmc_smith`` on ``constant_load``: 1e3 N m after 60 s).
 
 ``delta``: eq. 35 holds for every sigma only if delta >= rho T_rho, so the default delta = 1 N m
 (= the largest rho T_rho) keeps it; the paper's "delta << 1" breaks it near the surface and makes
@@ -32,10 +36,17 @@ import math
 import numpy as np
 
 from sidestick_env.base.linear import PlantModel
+from sidestick_env.base.policy import observation
 from sidestick_env.base.signals import Signal
 
 from .lqr import DEFAULT_Q, DEFAULT_R, LQR, PREDICTED
 from .predictors import make_predictor
+
+# |sigma| beyond which the surface stops integrating outward, x the axis torque limit: there the
+# switching term is saturated (sigma / (|sigma| + delta) within 5 % of 1 for delta = 1 N m)
+# and an integral kept growing only winds up (the Smith predictor's bias under a constant
+# load: 1e3 N m after 60 s); the runs of the comparison stay below 3 N m, unaffected
+SIGMA_MAX = 3.0
 
 
 class InertiaEstimator:
@@ -152,7 +163,8 @@ class AdaptiveOptimalSMC(LQR):
         return super().params() | {"rho_source": self.rho_source, "rho": self.rho_fixed,
                                    "delta": self.delta,
                                    "rho_scale": self.rho_scale, "rho_max": self.rho_max,
-                                   "true_inertia": self.true_inertia}
+                                   "true_inertia": self.true_inertia,
+                                   "sigma_max_per_torque_limit": SIGMA_MAX}
 
     def observe_truth(self, true_model: PlantModel) -> None:
         """The oracle hook: told the true plant (used only with ``rho_source="oracle"``)."""
@@ -176,11 +188,12 @@ class AdaptiveOptimalSMC(LQR):
         if self.rho_source == "oracle" and self.true_inertia is not None:
             self._rho = self._rho_of(self.true_inertia)
         self._c = None  # K x~(0) + sum K (A_c - I) x~(i)
+        self._sigma_max = SIGMA_MAX * model.torque_limit
         self.reaching_violations = 0
         self._tel = {}
 
     def __call__(self, obs) -> np.ndarray:
-        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        theta, omega, ref, ref_rate = observation(obs, "AdaptiveOptimalSMC")
         x1, x2 = self.predictor.predict(theta, omega)
         e1, e2 = x1 - ref, x2 - ref_rate
         k1, k2 = self._k
@@ -189,7 +202,9 @@ class AdaptiveOptimalSMC(LQR):
             self._c = kx
         sigma = kx - self._c
         m = self._m
-        self._c += m[0] * e1 + m[1] * e2
+        grow = m[0] * e1 + m[1] * e2   # what the surface integrates this step
+        if -self._sigma_max < sigma < self._sigma_max or (grow > 0) == (sigma > 0):
+            self._c += grow   # (beyond sigma_max only inward: conditional integration)
         if self._estimator is not None:
             J = self._estimator.J
             self._rho = self._rho_of(J)

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from sidestick_env.base.linear import PlantModel
-from sidestick_env.base.policy import Policy
+from sidestick_env.base.policy import NotReset, Policy, check_model, observation
 from sidestick_env.base.signals import Signal
 
 from .lqr import PREDICTED
@@ -50,6 +50,8 @@ class CamachoSMC(Policy):
             raise ValueError(f"predictor = {predictor!r}; available: {', '.join(PREDICTORS)}")
         self.variant, self.predictor_name = variant, predictor
         self.gains: dict[str, float] = {}
+        self.predictor = NotReset("CamachoSMC")
+        self._tel: dict[str, float] = {}
 
     def params(self) -> dict:
         return {"variant": self.variant, "predictor": self.predictor_name, **self.gains}
@@ -68,7 +70,7 @@ class CamachoSMC(Policy):
                 "delta": delta}
 
     def reset(self, model: PlantModel) -> None:
-        self.gains = g = self.tuning(model, self.variant)
+        self.gains = g = self.tuning(check_model(model, "CamachoSMC"), self.variant)
         self.limit = model.torque_limit
         self.dt = model.dt
         self.J = model.J
@@ -79,7 +81,7 @@ class CamachoSMC(Policy):
         self._tel = {}
 
     def __call__(self, obs) -> np.ndarray:
-        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        theta, omega, ref, ref_rate = observation(obs, "CamachoSMC")
         g = self.gains
         if self.predictor is not None:
             x, v = self.predictor.predict(theta, omega)

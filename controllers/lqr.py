@@ -13,7 +13,7 @@ import functools
 import numpy as np
 
 from sidestick_env.base.linear import PlantModel
-from sidestick_env.base.policy import Policy
+from sidestick_env.base.policy import NotReset, Policy, check_model, observation
 from sidestick_env.base.signals import Signal
 
 from .predictors import PREDICTORS, make_predictor
@@ -61,6 +61,8 @@ class LQR(Policy):
             raise ValueError(f"q = {q} must be two weights >= 0 and r = {r} must be > 0")
         self.q, self.r, self.predictor_name, self.literal_gain = q, float(r), predictor, literal_gain
         self.K = None
+        self.predictor = NotReset(type(self).__name__)
+        self._tel: dict[str, float] = {}
 
     def params(self) -> dict:
         return {"q": list(self.q), "r": self.r, "predictor": self.predictor_name,
@@ -73,14 +75,14 @@ class LQR(Policy):
         return 2 * K if self.literal_gain else K
 
     def reset(self, model: PlantModel) -> None:
-        self.K = self.gain(model)
+        self.K = self.gain(check_model(model, type(self).__name__))
         self._k = self.K.ravel().tolist()
         self.limit = model.torque_limit
         self.predictor = make_predictor(self.predictor_name, model)
         self._tel = {"theta_pred": 0.0, "omega_pred": 0.0, "u": 0.0}
 
     def __call__(self, obs) -> np.ndarray:
-        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        theta, omega, ref, ref_rate = observation(obs, "LQR")
         x1, x2 = self.predictor.predict(theta, omega)
         k1, k2 = self._k
         u = -(k1 * (x1 - ref) + k2 * (x2 - ref_rate))

@@ -74,6 +74,44 @@ class _Adapted(Policy):
         return self.obj(obs)
 
 
+def observation(obs: Any, who: str) -> tuple[float, float, float, float]:
+    """One axis's observation as four floats (:data:`~.signals.OBSERVATION`), for a policy's
+    first line: a ValueError naming ``who`` if it is not four finite numbers, raised before
+    the policy's state is touched (one bad observation does not poison the next ones)."""
+    try:
+        theta, omega, ref, ref_rate = obs.tolist() if hasattr(obs, "tolist") else obs
+        x = theta + omega + ref + ref_rate
+        bad = x - x   # NaN for a NaN or an infinity, else 0.0
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: observation {obs!r} must be 4 numbers "
+                         f"({', '.join(OBSERVATION)})") from None
+    if bad:
+        raise ValueError(f"{who}: observation {obs!r} is not finite: a policy takes finite "
+                         f"{', '.join(OBSERVATION)}")
+    return theta, omega, ref, ref_rate
+
+
+class NotReset:
+    """Stands for a policy's episode state before its first reset: any use raises a
+    RuntimeError naming the policy (and costs nothing once it is reset)."""
+
+    def __init__(self, who: str):
+        self.who = who
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__") or name == "who":   # copy and pickle look for these
+            raise AttributeError(name)
+        raise RuntimeError(f"{self.who}: call reset(model) before the first call")
+
+
+def check_model(model: Any, who: str) -> PlantModel:
+    """``model`` if it is a PlantModel, else a TypeError naming ``who``."""
+    if not isinstance(model, PlantModel):
+        raise TypeError(f"{who}.reset: expected a PlantModel (env.unwrapped.nominal_model()), "
+                        f"not {model!r}")
+    return model
+
+
 def as_policy(obj: Any) -> Policy:
     """``obj`` itself if it is a :class:`Policy`, else ``obj`` with the hooks' defaults."""
     return obj if isinstance(obj, Policy) else _Adapted(obj)
