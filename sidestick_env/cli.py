@@ -1,36 +1,61 @@
-"""The ``sidestick`` command line: the top layer (may import every other layer and controllers)."""
+"""The ``sidestick`` command line: the top layer (may import every other layer and controllers).
+
+Every user error is one line on stderr with exit status 2, found before any simulation runs
+(arguments are checked as they are parsed, names, options and output paths before the first
+run). Ctrl-C prints one line and exits with status 130; what it keeps: ``run`` and ``design``
+write nothing (their earlier files stay as they were), ``compare`` writes the metrics of the
+runs that finished to ``OUT/metrics.partial.json`` and leaves ``metrics.json``, the figures
+and the recording of the last complete comparison as they were. Outputs are written
+atomically and together (:func:`~sidestick_env.base.files.batch`). A write that fails (a full
+disk) is one line, exit status 1, and leaves the earlier files.
+"""
 
 from __future__ import annotations
 
 import argparse
 import ast
+import inspect
 import json
 import sys
 from pathlib import Path
 from typing import Any, Sequence
+
+from .base.args import SEED, Parser, fail, one_line, real, whole
+from .base.files import batched, check_folder, check_writable
 
 
 def _options(pairs: Sequence[str]) -> dict[str, Any]:
     out = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise SystemExit(f"--opt {pair!r}: expected KEY=VALUE")
+        if not sep or not key.isidentifier():
+            raise ValueError(f"--opt {pair!r}: expected KEY=VALUE with KEY a name "
+                             f"(e.g. --opt r=2.0)")
         try:
             out[key] = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
             out[key] = value
     return out
 
 
-def _check_writable(path: Path, what: str) -> None:
-    """Fail before any simulation runs if ``path`` cannot be written."""
-    from .base.files import check_writable
+def _controller(name: str, options: dict[str, Any]):
+    """``controllers.make(name, **options)``, a wrong option named with the allowed ones."""
+    import controllers
 
+    if name not in controllers.REGISTRY:
+        raise ValueError(f"unknown controller {name!r}; available: "
+                         f"{', '.join(controllers.REGISTRY)}")
+    cls = controllers.REGISTRY[name][0]
+    allowed = [p for p in inspect.signature(cls).parameters]
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise ValueError(f"--opt {', '.join(unknown)}: not an option of {name}; allowed: "
+                         f"{', '.join(allowed)}")
     try:
-        check_writable(path, what)
-    except OSError as exc:
-        raise ValueError(str(exc)) from None  # main() prints it and exits with status 2
+        return controllers.make(name, **options)
+    except (TypeError, ValueError) as exc:   # a value the controller refuses
+        given = " ".join(f"{k}={v!r}" for k, v in options.items())
+        raise ValueError(f"{name} with {given}: {exc}") from None
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
@@ -44,10 +69,32 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _paths(args: argparse.Namespace, *names: str) -> None:
+    """Check the output files named by these options before any simulation runs."""
+    given = {name: Path(getattr(args, name)).expanduser().resolve()
+             for name in names if getattr(args, name)}
+    for name, path in given.items():
+        check_writable(path, f"--{name}")
+    if len(set(given.values())) < len(given):
+        raise ValueError(f"{' and '.join('--' + n for n in given)} name the same file")
+
+
+def _notes(traj, label: str) -> list[str]:
+    """One line per limit a run crossed (termination, over-temperature)."""
+    out = []
+    if traj.termination:
+        out.append(f"{label}: the simulation diverged and the episode ended early: "
+                   f"{traj.termination}")
+    for key, what in (("over_temperature", "winding above its insulation limit"),
+                      ("magnet_over_temperature", "magnets above their limit")):
+        if traj.meta.get(key):
+            out.append(f"{label}: {what} in {traj.meta[key]} actuator periods")
+    return out
+
+
+@batched
 def cmd_run(args: argparse.Namespace) -> int:
     import gymnasium as gym
-
-    import controllers
 
     from .base.tables import assumptions_table
     from .experiments import metrics
@@ -58,11 +105,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     options = _options(args.opt)
     if args.predictor:
         options["predictor"] = args.predictor
-    policy = controllers.make(args.controller, **options)
-    if args.json:
-        _check_writable(Path(args.json), "--json")
-    if args.rrd:
-        _check_writable(Path(args.rrd), "--rrd")
+    policy = _controller(args.controller, options)
+    _paths(args, "json", "rrd")
     env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, delay=args.delay)
     traj = run_episode(env, policy, seed=args.seed)
     results = {axis: metrics.compute(traj, axis) for axis in traj.axes}
@@ -74,6 +118,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     print()
     print("Figures that shaped these results (source: paper, design notes, or assumed):")
     print(assumptions_table(traj.meta["assumptions"]))
+    for note in _notes(traj, args.controller):
+        print(f"\nNOTE {note}")
     if args.json:
         from .base.files import write
 
@@ -89,18 +135,48 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .base import files
+    from .experiments import compare
+
+    _paths(args, "rrd")
+    out = check_folder(args.out, "--out")
+    check_writable(out / "metrics.json", "--out")
+    show = compare.progress_printer()
+    try:
+        comp = compare.run(args.scenarios, args.controllers, sweep=args.sweep, seed=args.seed,
+                           progress=show)
+    except compare.Interrupted as stop:
+        return _interrupted(stop.comparison, out)
+    try:
+        with files.batch():
+            written = _report(args, comp, out)
+    except KeyboardInterrupt:
+        return _interrupted(comp, out)
+    print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
+def _interrupted(comp, out: Path) -> int:
+    """Ctrl-C in a comparison: keep the finished runs' metrics beside the last complete ones."""
+    from .experiments import compare
+
+    sys.stderr.write("\n")
+    if not comp.runs:
+        return fail("interrupted (Ctrl-C) before any run finished: nothing written", 130)
+    partial = compare.save(comp, out, [], None, name="metrics.partial.json")
+    return fail(f"interrupted (Ctrl-C) after {compare.done(comp)} of {comp.planned} runs: "
+                f"their metrics are in {partial}; {out / 'metrics.json'}, the figures and "
+                f"the recording are those of the last complete comparison", 130)
+
+
+def _report(args: argparse.Namespace, comp, out: Path) -> list[Path]:
+    """Print a finished comparison and write its files (inside a batch: all or none)."""
     from .base.tables import assumptions_table, table
     from .experiments import compare, plots
     from .experiments.metrics import metrics_table
 
-    if args.rrd:
-        _check_writable(Path(args.rrd), "--rrd")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    _check_writable(out / "metrics.json", "--out")
-    show = compare.progress_printer()
-    comp = compare.run(args.scenarios, args.controllers, sweep=args.sweep, seed=args.seed,
-                       progress=show)
     found = compare.claims(comp)
     offsets = compare.smith_offset() if args.offset else None
     for s in comp.scenarios:
@@ -128,23 +204,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     first = next(iter(comp.runs.values()))
     print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
     print(assumptions_table(first.meta["assumptions"]))
+    for (s, c), traj in comp.runs.items():
+        for note in _notes(traj, f"{s} / {c}"):
+            print(f"\nNOTE {note}")
     written = [compare.save(comp, out, found, offsets)] + plots.write_figures(comp, out)
     if args.rrd:
         from .experiments.recording import record
 
         record(args.rrd, comp.runs, name="sidestick compare")
         written.append(Path(args.rrd))
-    print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
-    for path in written:
-        print(f"  {path}")
-    return 0
+    return written
 
 
 def build_parser() -> argparse.ArgumentParser:
     from .base.params import Timing
     from .magnetics.cli import add_commands
 
-    ap = argparse.ArgumentParser(prog="sidestick", description="Active sidestick simulator")
+    ap = Parser(prog="sidestick", description="Active sidestick simulator")
     sub = ap.add_subparsers(dest="command", required=True)
 
     sp = sub.add_parser("scenarios", help="list the scenarios")
@@ -156,24 +232,24 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--predictor", default=None, help="exact, smith or filtered_smith")
     rp.add_argument("--opt", action="append", default=[], metavar="KEY=VALUE",
                     help="controller option, e.g. --opt r=2.0 (repeatable)")
-    rp.add_argument("--delay", type=float, default=Timing.delay,
+    rp.add_argument("--delay", type=real(0.0, 1.0), default=Timing.delay,
                     help=f"input delay t_d, s (default {Timing.delay:g})")
-    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--seed", type=SEED, default=0, help="an integer >= 0")
     rp.add_argument("--json", default=None, help="write trajectory and metrics here")
     rp.add_argument("--rrd", default=None, help="write a rerun recording (.rrd) here")
     rp.set_defaults(func=cmd_run)
 
-    from .experiments.compare import DEFAULT_CONTROLLERS, DEFAULT_SCENARIOS
+    from .experiments.compare import DEFAULT_CONTROLLERS, DEFAULT_SCENARIOS, MAX_SWEEP
 
     cp = sub.add_parser("compare", help="the paper's controller comparison, claims and figures")
     cp.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
     cp.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS))
     cp.add_argument("--out", default="results", help="folder for metrics.json and figures")
-    cp.add_argument("--sweep", type=int, default=0, metavar="N",
-                    help="also N seeded random episodes per controller")
+    cp.add_argument("--sweep", type=whole(0, MAX_SWEEP), default=0, metavar="N",
+                    help=f"also N seeded random episodes per controller (0 to {MAX_SWEEP})")
     cp.add_argument("--no-offset", dest="offset", action="store_false",
                     help="skip the Smith predictor offset study")
-    cp.add_argument("--seed", type=int, default=0)
+    cp.add_argument("--seed", type=SEED, default=0, help="an integer >= 0")
     cp.add_argument("--rrd", default=None, help="also write a rerun recording of every run here")
     cp.set_defaults(func=cmd_compare)
 
@@ -182,12 +258,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"sidestick: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        return fail("interrupted (Ctrl-C): no file written; earlier results are as they were",
+                    130)
+    except (ValueError, FileNotFoundError, FileExistsError, IsADirectoryError,
+            NotADirectoryError, PermissionError) as exc:   # the user's: names, values, paths
+        return fail(f"error: {one_line(exc)}", 2)
+    except OSError as exc:   # the machine's: a full disk, a failing device
+        return fail(f"error: {one_line(exc)}", 1)
 
 
 if __name__ == "__main__":

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import functools
 import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 _BATCH: contextvars.ContextVar[list[tuple[Path, Path]] | None] = contextvars.ContextVar(
     "sidestick_files_batch", default=None)
@@ -98,6 +99,9 @@ def atomic(path: str | Path) -> Iterator[Path]:
     tmp = reserve(path)
     try:
         yield tmp
+    except OSError as exc:   # a full disk, say: name the file meant, not the temporary one
+        discard(tmp)
+        raise OSError(exc.errno, f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         discard(tmp)
         raise
@@ -123,6 +127,17 @@ def batch() -> Iterator[None]:
         _BATCH.reset(token)
     for tmp, path in pending:
         os.replace(tmp, path)
+
+
+def batched(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` run inside :func:`batch`: the files it writes replace their targets together
+    when it returns, none if it raises (a command's outputs come from one run)."""
+    @functools.wraps(fn)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        with batch():
+            return fn(*args, **kwargs)
+
+    return run
 
 
 def write_text(path: str | Path, text: str) -> Path:

@@ -30,6 +30,7 @@ AGREE = 1.5            # a paper figure is reproduced if ours is within this fac
 SAME = 0.05            # relative difference under which two figures count as the same
 HEAVY_OVERSHOOT = 10.0  # %, what "heavy overshoot" is taken to mean
 REACHED = 0.02         # the surface counts as reached when |sigma| <= 2 % of its peak
+MAX_SWEEP = 10_000     # random episodes per controller at most (about 40 ms each)
 
 
 @dataclass
@@ -40,14 +41,26 @@ class Comparison:
     metrics: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
     sweep: dict[str, dict[str, float]] | None = None
     elapsed: float = 0.0
+    planned: int = 0   # runs planned (named runs and sweep episodes); fewer done if interrupted
 
 
-def progress_printer(stream=sys.stderr) -> Callable[[int, int, str], None]:
-    """A one-line progress display: ``[ 3/12] disturbed / camacho``."""
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run`: ``comparison`` holds the runs that finished (and each
+    controller's sweep that finished)."""
+
+    def __init__(self, comparison: Comparison):
+        super().__init__()
+        self.comparison = comparison
+
+
+def progress_printer(stream=None) -> Callable[[int, int, str], None]:
+    """A one-line progress display: ``[ 3/12] disturbed / camacho`` (on stderr by default,
+    the one current at each call)."""
     def show(i: int, n: int, label: str) -> None:
         end = "\n" if i == n else ""
-        stream.write(f"\r[{i:>{len(str(n))}}/{n}] {label:<48}{end}")
-        stream.flush()
+        out = stream or sys.stderr
+        out.write(f"\r[{i:>{len(str(n))}}/{n}] {label:<48}{end}")
+        out.flush()
     return show
 
 
@@ -61,37 +74,50 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
     for c in names:
         if c not in controllers.REGISTRY:
             raise ValueError(f"unknown controller {c!r}; available: {', '.join(controllers.REGISTRY)}")
+    if not (isinstance(sweep, int) and 0 <= sweep <= MAX_SWEEP):
+        raise ValueError(f"sweep = {sweep!r}: allowed 0 to {MAX_SWEEP} episodes per controller")
     t0 = time.perf_counter()
     comp = Comparison(list(resolved), list(names))
     jobs = [(s, c) for s in resolved for c in names]
-    total = len(jobs) + sweep * len(names)
-    envs = {s: gym.make("sidestick_env:Sidestick-v0", scenario=sc) for s, sc in resolved.items()}
-    for i, (s, c) in enumerate(jobs, 1):
-        if progress:
-            progress(i, total, f"{s} / {c}")
-        traj = run_episode(envs[s], controllers.make(c), seed=seed)
-        comp.runs[(s, c)] = traj
-        comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
-    if sweep:
-        comp.sweep = {}
-        done = len(jobs)
-        env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
-        for c in names:
-            rms, rms_d = [], []
-            policy = controllers.make(c)
-            for k in range(sweep):
-                done += 1
-                if progress:
-                    progress(done, total, f"random sweep / {c} ({k + 1}/{sweep})")
-                m = metrics.compute(run_episode(env, policy, seed=seed + k))
-                rms.append(m["rms"])
-                rms_d.append(m["rms_delayed"])
-            comp.sweep[c] = {"runs": sweep, "seeds": [seed, seed + sweep - 1],
-                             "rms_mean": float(np.mean(rms)), "rms_worst": float(np.max(rms)),
-                             "rms_delayed_mean": float(np.mean(rms_d)),
-                             "rms_delayed_worst": float(np.max(rms_d))}
+    comp.planned = total = len(jobs) + sweep * len(names)
+    try:
+        envs = {s: gym.make("sidestick_env:Sidestick-v0", scenario=sc)
+                for s, sc in resolved.items()}
+        for i, (s, c) in enumerate(jobs, 1):
+            if progress:
+                progress(i, total, f"{s} / {c}")
+            traj = run_episode(envs[s], controllers.make(c), seed=seed)
+            comp.runs[(s, c)] = traj
+            comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
+        if sweep:
+            _sweep(comp, names, sweep, seed, progress)
+    except KeyboardInterrupt:
+        comp.elapsed = time.perf_counter() - t0
+        raise Interrupted(comp) from None
     comp.elapsed = time.perf_counter() - t0
     return comp
+
+
+def _sweep(comp: Comparison, names: Sequence[str], sweep: int, seed: int,
+           progress: Callable[[int, int, str], None] | None) -> None:
+    """``sweep`` seeded ``random`` episodes per controller: mean and worst RMS."""
+    comp.sweep = {}
+    done = len(comp.runs)
+    env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
+    for c in names:
+        rms, rms_d = [], []
+        policy = controllers.make(c)
+        for k in range(sweep):
+            done += 1
+            if progress:
+                progress(done, comp.planned, f"random sweep / {c} ({k + 1}/{sweep})")
+            m = metrics.compute(run_episode(env, policy, seed=seed + k))
+            rms.append(m["rms"])
+            rms_d.append(m["rms_delayed"])
+        comp.sweep[c] = {"runs": sweep, "seeds": [seed, seed + sweep - 1],
+                         "rms_mean": float(np.mean(rms)), "rms_worst": float(np.max(rms)),
+                         "rms_delayed_mean": float(np.mean(rms_d)),
+                         "rms_delayed_worst": float(np.max(rms_d))}
 
 
 def reaching_time(traj: Trajectory) -> float | None:
@@ -265,26 +291,38 @@ def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]
     return out
 
 
-def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Path":
+def done(comp: Comparison) -> int:
+    """Runs finished: the named runs and the episodes of every finished sweep."""
+    return len(comp.runs) + sum(v["runs"] for v in (comp.sweep or {}).values())
+
+
+def save(comp: Comparison, out, found: list[Claim], offsets: dict | None,
+         name: str = "metrics.json") -> "Path":
     """metrics.json: metrics per scenario and controller, the figures that shaped them, the
-    dead-time bounds, the claims and (if run) the sweep and the Smith offset study."""
+    dead-time bounds, the claims and (if run) the sweep and the Smith offset study; of an
+    interrupted comparison, those of the runs that finished (``runs_finished`` <
+    ``runs_planned``)."""
     import dataclasses
     from pathlib import Path
 
     from ..base import files
 
     first = next(iter(comp.runs.values()))
+    of_scenario: dict[str, Trajectory] = {}
+    of_controller: dict[str, Trajectory] = {}
+    for (s, c), traj in comp.runs.items():
+        of_scenario.setdefault(s, traj)
+        of_controller.setdefault(c, traj)
     payload = {
         "paper": {"rms_proposed_percent": PAPER["rms_proposed"],
                   "rms_camacho_percent": PAPER["rms_camacho"]},
         "dead_time_bound_percent": {s: next(iter(comp.metrics[s].values()))["rms_bound"]
-                                    for s in comp.scenarios},
+                                    for s in comp.metrics},
         "assumptions": first.meta["assumptions"],
-        "scenarios": {s: comp.runs[(s, comp.controllers[0])].scenario.to_dict()
-                      for s in comp.scenarios},
+        "scenarios": {s: traj.scenario.to_dict() for s, traj in of_scenario.items()},
         "controllers": {c: {"description": controllers.REGISTRY[c][2],
-                            "params": comp.runs[(comp.scenarios[0], c)].meta["policy_params"]}
-                        for c in comp.controllers},
+                            "params": traj.meta["policy_params"]}
+                        for c, traj in of_controller.items()},
         "metrics": comp.metrics,
         "claims": [dataclasses.asdict(c) for c in found],
         "sweep": comp.sweep,
@@ -294,5 +332,7 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None) -> "Pa
                           "heavy_overshoot_percent": HEAVY_OVERSHOOT,
                           "reached_fraction_of_peak": REACHED,
                           "settle_band": metrics.SETTLE_BAND},
+        "runs_planned": comp.planned,
+        "runs_finished": done(comp),
     }
-    return files.write(Path(out) / "metrics.json", payload, indent=1)
+    return files.write(Path(out) / name, payload, indent=1)

@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..base import files
+from ..base.args import SEED, real, whole
 from ..base.assets import REFERENCE_DESIGN
 from .design import DEG, ActuatorDesign
 
@@ -34,9 +36,7 @@ class Progress:
 
 
 def _out_dir(path: str) -> Path:
-    out = Path(path).expanduser()
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    return files.check_folder(path, "--out")
 
 
 def _figures(design: ActuatorDesign, tmap, out: Path, prefix: str) -> list[Path]:
@@ -59,6 +59,7 @@ def _figures(design: ActuatorDesign, tmap, out: Path, prefix: str) -> list[Path]
     ]
 
 
+@files.batched
 def cmd_map(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -89,14 +90,15 @@ def cmd_map(args: argparse.Namespace) -> int:
     if not args.closed_form:
         cols["3D"] = of_map(design, tmap)
     print(report(cols))
-    print(f"\nwrote {target} ({target.stat().st_size // 1024} KiB; records the design and "
-          f"{tmap.version})")
+    print(f"\nwrote {target} ({tmap.theta.size} x {tmap.i_q.size} grid; records the design "
+          f"and {tmap.version})")
     if args.plots:
         for f in _figures(design, tmap, out, ""):
             print(f"wrote {f}")
     return 0
 
 
+@files.batched
 def cmd_optimize(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -150,19 +152,21 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     mp.set_defaults(func=cmd_map)
 
     op = dsub.add_parser("optimize", help="optimise the design (paper eq. 6-10)")
-    op.add_argument("--weights", type=float, nargs=2, default=(0.5, 0.5),
+    op.add_argument("--weights", type=real(0.0, 1.0), nargs=2, default=(0.5, 0.5),
                     metavar=("G_TORQUE", "G_EFFICIENCY"),
                     help="gamma_1 (torque) and gamma_2 (efficiency), summing to 1 (eq. 8)")
     op.add_argument("--out", default=".", help="folder for the results (default: .)")
     op.add_argument("--design", default=None,
                     help="design JSON giving the fixed figures (default: the reference)")
-    op.add_argument("--starts", type=int, default=8, help="Sobol starts per pole candidate")
-    op.add_argument("--seed", type=int, default=0, help="Sobol scrambling seed")
-    op.add_argument("--max-mass", type=float, default=None, help="active-mass limit, kg")
+    op.add_argument("--starts", type=whole(1, 1000), default=8,
+                    help="Sobol starts per pole candidate")
+    op.add_argument("--seed", type=SEED, default=0, help="Sobol scrambling seed")
+    op.add_argument("--max-mass", type=real(1e-3, 100.0), default=None,
+                    help="active-mass limit, kg")
     op.add_argument("--box-inequality", action="store_true",
                     help="keep the stator chord <= L_box instead of = L_box (eq. 3)")
     op.add_argument("--no-3d", action="store_true",
                     help="skip the 3D confirmation (closed form only)")
-    op.add_argument("--sweep", type=int, default=0, metavar="N",
+    op.add_argument("--sweep", type=whole(0, 101), default=0, metavar="N",
                     help="also sweep N weights gamma_1 in [0, 1] and plot the trade-off")
     op.set_defaults(func=cmd_optimize)
