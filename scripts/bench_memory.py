@@ -3,9 +3,12 @@
 Each case runs in its own Python process: build ``Sidestick-v0`` on the scenario with its
 duration replaced, ``reset(seed=0)``, then read the process's resident memory (``VmRSS``, now)
 and its peak (``VmHWM``) before the first ``step``. The figure that matters is the long
-episode's memory beyond the 1 s one's (goal: < 100 MB for 3600 s, issue 10).
+episode's memory beyond the 1 s one's (goal: < 100 MB for 3600 s, issue 10). With
+``--episode`` it runs the whole episode with LQR through ``run_episode`` instead and reports
+the peak then (what the trajectory itself costs).
 
     python scripts/bench_memory.py [--durations 1 3600] [--scenarios random sine_noisy]
+    python scripts/bench_memory.py --episode --durations 1 60 --scenarios random
 
 ``sine_noisy`` is ``sine_tracking`` with sensor noise (the sine and the noise both cost memory
 when precomputed); ``random`` draws its plant, load and noise.
@@ -46,16 +49,22 @@ before = mem()
 t0 = time.process_time()
 env = SidestickEnv(scenario)
 env.reset(seed=0)
+if sys.argv[3] == "episode":
+    import controllers
+    from sidestick_env import run_episode
+
+    run_episode(env, controllers.make("lqr"), seed=0)
 seconds = time.process_time() - t0
 after = mem()
+env.reset(seed=0)
 env.step(np.zeros(env.action_space.shape))
 print(json.dumps({"rss": after["VmRSS"], "peak": after["VmHWM"], "setup_s": seconds,
                   "base": before["VmRSS"]}))
 """
 
 
-def measure(scenario: str, duration: float) -> dict:
-    out = subprocess.run([sys.executable, "-c", CHILD, scenario, str(duration)],
+def measure(scenario: str, duration: float, what: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, scenario, str(duration), what],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -64,17 +73,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--durations", type=float, nargs="+", default=[1.0, 3600.0])
     ap.add_argument("--scenarios", nargs="+", default=["random", "sine_noisy"])
+    ap.add_argument("--episode", action="store_true",
+                    help="run the whole episode (run_episode, LQR), not just up to its start")
     args = ap.parse_args()
+    what = "episode" if args.episode else "start"
     print(f"{'scenario':<12} {'duration s':>10} {'RSS MiB':>9} {'peak MiB':>9} "
-          f"{'extra RSS':>10} {'extra peak':>10} {'env+reset s':>12}")
+          f"{'extra RSS':>10} {'extra peak':>10} {'CPU s':>8}  (up to the {what})")
     for name in args.scenarios:
         ref = None
         for duration in args.durations:
-            r = measure(name, duration)
+            r = measure(name, duration, what)
             ref = ref or r
             print(f"{name:<12} {duration:>10g} {r['rss']:>9.1f} {r['peak']:>9.1f} "
                   f"{r['rss'] - ref['rss']:>10.1f} {r['peak'] - ref['peak']:>10.1f} "
-                  f"{r['setup_s']:>12.3f}")
+                  f"{r['setup_s']:>8.3f}")
     print("goal: extra (long episode minus the first duration) < 100 MiB")
 
 

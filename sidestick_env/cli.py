@@ -152,6 +152,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             written = _report(args, comp, out)
     except KeyboardInterrupt:
         return _interrupted(comp, out)
+    (out / "metrics.partial.json").unlink(missing_ok=True)   # superseded by a complete one
     print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
     for path in written:
         print(f"  {path}")

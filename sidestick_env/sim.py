@@ -27,7 +27,7 @@ import numpy as np
 
 from .base.assets import MJCF, TORQUE_MAP
 from .base.linear import PlantModel
-from .base.params import Drive, Timing, check_flag, check_type, describe
+from .base.params import Drive, Timing, check_flag, check_type, describe, whole_ratio
 from .base.signals import SIMULATED
 from .base.units import AXES
 from .magnetics.torque_map import TorqueMap
@@ -66,7 +66,11 @@ class Simulation:
         self.ideal_current_loop = check_flag("ideal_current_loop", ideal_current_loop)
         self.mjcf = Path(mjcf) if mjcf is not None else MJCF
         self.axes = scenario.axes
-        self.n_steps = round(scenario.duration / timing.control_period)
+        self.n_steps = whole_ratio("duration", scenario.duration, "control_period",
+                                   timing.control_period)
+        if self.n_steps < 1:
+            raise ValueError(f"duration = {scenario.duration:g} s is shorter than one "
+                             f"control_period = {timing.control_period:g} s")
         self.torque_limit = axis_torque_limit(torque_map)
         self.plant: Plant | None = None
         self.realized: Scenario | None = None

@@ -217,3 +217,37 @@ def test_a_long_episode_needs_little_memory_before_its_first_step():
         tracemalloc.stop()
     assert peak < 20e6   # bytes (2.2 GB when the schedule was precomputed as lists)
     assert env.sim.n_steps == 3_600_000
+
+
+class Chatty(controllers.LQR):
+    """LQR whose telemetry names change during the episode (a name appears late, one goes)."""
+
+    def reset(self, model):
+        super().reset(model)
+        self.k = 0
+
+    def telemetry(self):
+        self.k += 1
+        tel = dict(super().telemetry())
+        if self.k > 70:
+            tel["late"] = float(self.k)
+        if self.k > 150:
+            del tel["u"]
+        return tel
+
+
+def test_a_trajectory_gathered_in_blocks_is_the_one_gathered_at_once(monkeypatch):
+    from sidestick_env.experiments import episode
+
+    scenario = Scenario("short", "", 0.3, {"pitch": Step(0.1), "roll": Sine(0.05, 2.0)},
+                        noise=Noise(1e-4, 1e-3))
+    whole = run_episode(SidestickEnv(scenario), Chatty(), seed=3)
+    monkeypatch.setattr(episode, "BLOCK", 37)
+    blocks = run_episode(SidestickEnv(scenario), Chatty(), seed=3)
+    assert whole.signals.keys() == blocks.signals.keys()
+    assert whole.telemetry.keys() == blocks.telemetry.keys() >= {"pitch.late", "roll.u"}
+    for name in list(whole.signals) + list(whole.telemetry):
+        np.testing.assert_array_equal(blocks[name], whole[name], err_msg=name)
+    late = whole["pitch.late"]
+    assert np.all(np.isnan(late[:70])) and np.all(np.isfinite(late[70:]))
+    assert np.all(np.isnan(whole["roll.u"][150:]))

@@ -128,6 +128,9 @@ class Trajectory:
             raise ValueError(f"trajectory file {path}: {exc}") from None
 
 
+BLOCK = 4096   # periods gathered as step records before they become columns
+
+
 def _array(what: str, values: Any) -> np.ndarray:
     try:
         return np.asarray(values, dtype=float)
@@ -162,19 +165,25 @@ def run_episode(env, policy, seed: int | None = None,
         policy.observe_truth(truth)
     sim = base.sim
     n = sim.n_steps
-    records = [sim.values]
-    rewards, tel = [], []
+    ax = [AXES.index(a) for a in base.axes]
+    columns = _Columns(n)
+    records, rewards, tel = [sim.values], [], []
     for k in range(n):
         u = policy(obs)
         tel.append(policy.telemetry())
         obs, reward, terminated, truncated, info = env.step(u)
         rewards.append(reward)
         records.append(sim.values)
+        if len(rewards) == BLOCK:   # into columns now: a long episode stays in bounded memory
+            columns.add(*_block(records, rewards, tel, ax))
+            records, rewards, tel = [records[-1]], [], []
         if progress is not None and k % 100 == 0:
             progress(k, n)
         if terminated or truncated:
             break
-    return _trajectory(base, policy, seed, records, rewards, tel)
+    if rewards:
+        columns.add(*_block(records, rewards, tel, ax))
+    return _trajectory(base, policy, seed, columns, records[-1])
 
 
 def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
@@ -190,16 +199,54 @@ def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
     return np.fromiter(items, np.float64, n)
 
 
-def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
+def _block(records, rewards, tel, ax) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Columns of the periods of ``rewards``: the state at their start (``records[:-1]``) and
+    what they did (``records[1:]``); the policy's telemetry, NaN where a row lacks a name."""
     n = len(rewards)
-    ax = [AXES.index(a) for a in base.axes]
     states, periods = records[:n], records[1:n + 1]
     signals = {s.name: column(states if s.at == STATE else periods, s, ax)
                for s in SIMULATED if not s.text}
     signals["reward"] = np.asarray(rewards, dtype=float)
-    time = signals.pop("time")
     names = list(dict.fromkeys(key for row in tel for key in row))
     telemetry = {key: np.array([row.get(key, np.nan) for row in tel], dtype=float) for key in names}
+    return signals, telemetry
+
+
+class _Columns:
+    """The episode's columns, allocated for its whole length and filled block by block (no
+    copy at the end); a telemetry name that appears late is NaN before it."""
+
+    def __init__(self, n: int):
+        self.n, self.done = n, 0
+        self.signals: dict[str, np.ndarray] = {}
+        self.telemetry: dict[str, np.ndarray] = {}
+
+    def add(self, signals: dict[str, np.ndarray], telemetry: dict[str, np.ndarray]) -> None:
+        k0 = self.done
+        self.done = k1 = k0 + len(signals["reward"])
+        for into, block in ((self.signals, signals), (self.telemetry, telemetry)):
+            for name, values in block.items():
+                if name not in into:   # (np.empty: pages are taken as the rows are filled)
+                    into[name] = np.empty((self.n,) + values.shape[1:])
+                    into[name][:k0] = np.nan
+                into[name][k0:k1] = values
+        for name, values in self.telemetry.items():
+            if name not in telemetry:
+                values[k0:k1] = np.nan
+
+    def arrays(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """The filled rows (a copy only if the episode ended early)."""
+        def cut(values: np.ndarray) -> np.ndarray:
+            return values if self.done == self.n else values[:self.done].copy()
+
+        return ({k: cut(v) for k, v in self.signals.items()},
+                {k: cut(v) for k, v in self.telemetry.items()})
+
+
+def _trajectory(base, policy, seed, columns: _Columns, last: dict[str, Any]) -> Trajectory:
+    signals, telemetry = columns.arrays()
+    time = signals.pop("time")
+    names = list(telemetry)
     declared = {s.name: s for s in policy.telemetry_signals}
     described = {name: BY_NAME[name] for name in signals}
     described |= {name: declared.get(name, Signal(name, "", group="telemetry")) for name in names}
@@ -211,7 +258,7 @@ def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
         "delay": base.timing.delay,
         "torque_limit": base.torque_limit,
         **{name: int(signals[name][-1]) for name in COUNTS},
-        "termination": periods[-1]["termination"] or None,
+        "termination": last["termination"] or None,
         "assumptions": base.assumptions(),
         "signals": {name: s.row() for name, s in described.items()},
     }
