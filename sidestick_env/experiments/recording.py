@@ -325,30 +325,30 @@ class FileRecording:
 
     def commit(self) -> Path:
         """Flush and disconnect, then move the complete file onto ``path``."""
-        if self.rec is not None:
-            rec, self.rec = self.rec, None
-            atexit.unregister(self.commit)
-            try:
-                rec.flush()
-                rec.disconnect()
-                files.finish(self.tmp, self.path)
-            except BaseException:
-                files.discard(self.tmp)
-                raise
-            finally:
-                self._lock.release()
+        self._end(keep=True)
         return self.path
 
     def abort(self) -> None:
         """Drop what was recorded: ``path`` keeps its previous content (or stays absent)."""
-        if self.rec is not None:
-            rec, self.rec = self.rec, None
-            atexit.unregister(self.commit)
-            try:
-                rec.disconnect()
-            finally:
+        self._end(keep=False)
+
+    def _end(self, keep: bool) -> None:
+        if self.rec is None:
+            return
+        rec, self.rec = self.rec, None
+        atexit.unregister(self.commit)
+        kept = False
+        try:
+            if keep:
+                rec.flush()
+            rec.disconnect()
+            if keep:
+                files.finish(self.tmp, self.path)
+                kept = True
+        finally:
+            if not kept:
                 files.discard(self.tmp)
-                self._lock.release()
+            self._lock.release()
 
 
 class RunRecording:
