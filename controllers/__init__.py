@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
+from .feel import ForceFeel, NoTorque
 from .lqr import LQR
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
@@ -31,6 +32,8 @@ REGISTRY: dict[str, tuple[Callable[..., Any], dict[str, Any], str]] = {
                     "adaptive optimal SMC, exact state predictor, rho estimated online"),
     "aosmc_oracle": (AdaptiveOptimalSMC, {"rho_source": "oracle"},
                      "adaptive optimal SMC, filtered Smith predictor, rho from the true J"),
+    "feel": (ForceFeel, {}, "the force-feel law through the t_d path (no local loop)"),
+    "none": (NoTorque, {}, "no torque: the local loop and the pilot alone"),
 }
 
 
@@ -45,6 +48,6 @@ def make(name: str, **options: Any):
     return policy
 
 
-__all__ = ["LQR", "CamachoSMC", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
+__all__ = ["LQR", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
            "FilteredSmithPredictor"]

@@ -3,7 +3,8 @@
 One :class:`PMSM` per actuator, stepped once per control period ``dt`` on Python floats (the
 hot loop: see DESIGN §8). Within the period:
 
-* ``i_q_ref = demand / Kt_nom``, limited to the rated current (each limit event is counted);
+* ``i_q_ref = demand / Kt_nom`` (or ``/ Kt(theta)`` of the map with the drive's
+  ``ripple_compensation``), limited to the rated current (each limit event is counted);
 * the closed current loop (i_d = 0) is first order with time constant ``1 / (2 pi f_c)``; if the
   average voltage it needs, ``v_q = R(T) i + L di/dt + e`` with back-EMF ``e = (2/3) Kt_nom w``
   and ``v_d = -p w L i``, exceeds the bus limit ``V_bus / sqrt(3)``, the winding follows its RL
@@ -53,6 +54,7 @@ class PMSM:
         self._dt_c = dt / self.heat_capacity
         self._ambient = drive.ambient_temperature
         self._lookup = torque_map.lookup
+        self._compensate = bool(drive.ripple_compensation)
         # with no torque at zero current (no cogging: ironless winding), an idle actuator (no
         # current, at ambient) under zero demand delivers exactly zero and stays idle, so the
         # plant need not step it
@@ -68,6 +70,10 @@ class PMSM:
         self.torque = 0.0
         self.current_limited = 0
         self.voltage_limited = 0
+
+    def _kt_at(self, theta: float) -> float:
+        """Kt of the map at theta (N m/A, at rated current): what compensation divides by."""
+        return self._lookup(theta, self.i_max) / self.i_max
 
     @property
     def resistance(self) -> float:
@@ -88,7 +94,7 @@ class PMSM:
         amb = self._ambient
         i0 = self.i_q
         i_max = self.i_max
-        i_ref = demand / self.kt
+        i_ref = demand / (self._kt_at(theta) if self._compensate else self.kt)
         if i_ref > i_max:
             i_ref = i_max
             self.current_limited += 1

@@ -140,6 +140,93 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_feel(args: argparse.Namespace) -> int:
+    from .base.tables import assumptions_table, fmt, table
+    from .experiments import feel, plots
+
+    if args.rrd:
+        _check_writable(Path(args.rrd), "--rrd")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_writable(out / "feel.json", "--out")
+    result = feel.run(maps=args.map, progress=lambda text: print(f"  running {text}",
+                                                                  file=sys.stderr))
+    runs = result.pop("_runs")
+    deg = "\N{DEGREE SIGN}"
+
+    def pair(d):
+        return f"{fmt(d['measured'])} / {fmt(d['law'])}"
+
+    print("\n== Static feel: the slow sweep against the law (outside the breakout region, "
+          "within the travel; acceptance +-10 %)")
+    print(table(["sweep", "max error %", f"at {deg}", "p99 %", "within +-10 %",
+                 "breakout + (meas / law, N m)", "breakout -", "hysteresis N m"],
+                [[k, v["max_error_percent"], v["max_error_at_deg"], v["p99_error_percent"],
+                  str(v["within_acceptance"]), pair(v["breakout_N_m"]["positive"]),
+                  pair(v["breakout_N_m"]["negative"]), v["hysteresis_N_m"]]
+                 for k, v in result["static"].items()]))
+    print("\n== Stick-free return after release (measured / linear model of the main gradient "
+          "with the loop latency)")
+    print(table(["run", "from deg", "frequency Hz", "damping ratio",
+                 "first overshoot %", f"swings > {feel.SETTLE_BAND / feel.DEG:g}{deg}",
+                 f"limit cycle {deg} p-p", "settled"],
+                [[k, v["release_deg"], f"{fmt(v['frequency_Hz'])} / "
+                  f"{fmt(v['linear_model']['frequency_Hz'])}",
+                  f"{fmt(v['damping_ratio'])} / {fmt(v['linear_model']['damping_ratio'])}",
+                  f"{fmt(v['overshoot_percent'])} / {fmt(v['linear_model']['overshoot_percent'])}",
+                  f"{v['swings_beyond_band']} / {v['linear_model']['swings_beyond_band']}",
+                  v["limit_cycle_deg"], str(v["settled"])]
+                 for k, v in result["release"].items() if "linear_model" in v]))
+    slow = result["release"]["release (50 ms path)"]
+    print(f"  the same law through the 50 ms path (as a policy): reaches "
+          f"{slow['max_angle_deg']:.1f}{deg}, still swinging {slow['final_swing_deg']:.1f}{deg} "
+          f"peak to peak at the end")
+    print("\n== Energy the device generated (G: offline, with the mechanism's damping) and the "
+          "local loop's observer E (its own, without it), J")
+    print(table(["run", "max G", "max E"], [[k, v["max_generated_energy_J"], v["observer_max_J"]]
+                                           for k, v in result["energy"].items()]))
+    b = result["backdrive"]
+    o = b["override"]
+    print(f"\n== Back-drive to {b['command_deg']:g}{deg} (hands-off): max error "
+          f"{b['tracking_max_error_deg']:.2f}{deg}, RMS {b['tracking_rms_error_deg']:.2f}{deg}, "
+          f"overshoot {b['overshoot_percent']:.0f} %")
+    print(f"   override (> {o['threshold_N_m']:g} N m for {o['persistence_s']:g} s): pull from "
+          f"{fmt(o['pull_starts_s'])} s, threshold crossed {fmt(o['threshold_crossed_s'])} s, "
+          f"detected {fmt(o['detected_s'])} s: latency {fmt(o['latency_from_pull_s'])} s from "
+          f"the pull, {fmt(o['latency_from_crossing_s'])} s from the crossing")
+    written = []
+    if args.map:
+        print("\n== Passive boundary: stiffest spring measured passive against the bound "
+              "b > K (T/2 + t_loop) (ripple-compensated drive)")
+        print(table(["t_loop ms", "b N m s/rad", "pilot", "stiffest passive", "softest not",
+                     "theory"],
+                    [[r["latency"] * 1e3, r["damping"], "relaxed" if r["pilot"] else "hands-off",
+                      fmt(r["stiffest_passive"]), fmt(r["softest_not_passive"]),
+                      r["theory_bound"]] for r in result["boundaries"]]))
+        written.append(plots.stability_map(result["stability_map"], out / "stability_map.png"))
+    first = runs["feel_sweep"]
+    print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
+    print(assumptions_table(first.meta["assumptions"]))
+    from .base.files import write
+
+    result["scenarios"] = {k: t.scenario.to_dict() for k, t in runs.items()}
+    result["assumptions"] = first.meta["assumptions"]
+    written.insert(0, write(out / "feel.json", result, indent=1))
+    written.insert(1, plots.force_feel(runs, out / "fig3_force_feel.png"))
+    if args.rrd:
+        from .experiments.recording import record
+
+        record(args.rrd, {(k, "local loop"): runs[k] for k in feel.HAPTIC}
+               | {("release", "50 ms path"): runs["release (50 ms path)"]},
+               name="sidestick feel")
+        written.append(Path(args.rrd))
+    print(f"\n{len(runs)} haptic runs{' and the stability map' if args.map else ''} in "
+          f"{result['elapsed_s']:.1f} s; wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .base.params import Timing
     from .magnetics.cli import add_commands
@@ -176,6 +263,13 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--seed", type=int, default=0)
     cp.add_argument("--rrd", default=None, help="also write a rerun recording of every run here")
     cp.set_defaults(func=cmd_compare)
+
+    fp = sub.add_parser("feel", help="the haptics: force feel, release, back-drive, passivity")
+    fp.add_argument("--out", default="results", help="folder for feel.json and figures")
+    fp.add_argument("--rrd", default=None, help="also write a rerun recording of the runs here")
+    fp.add_argument("--no-map", dest="map", action="store_false",
+                    help="skip the stability map")
+    fp.set_defaults(func=cmd_feel)
 
     add_commands(sub)
     return ap

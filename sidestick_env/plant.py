@@ -3,8 +3,9 @@
 :class:`PlantChanges` says how the true plant differs from the MJCF (hand mass, inertia scale,
 damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.MjSpec``.
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
-the axis limit (counted) -> transport delay t_d -> the two actuators of the axis share the
-demand equally -> MuJoCo integrates with the load torques applied.
+the axis limit (counted) -> transport delay t_d -> plus the local loop's torque -> the two
+actuators of the axis share the demand equally -> MuJoCo integrates with the load torques and,
+when a hand holds the grip, the hand's impedance torque computed every physics step.
 
 May import: base, magnetics, actuator, MuJoCo.
 """
@@ -147,7 +148,17 @@ class Plant:
         self._ctrl = [int(m.actuator(a).id) for a in ACTUATORS]
         d = self.data  # MjData hands out a new array view per attribute access: keep them
         self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        hand = m.body("hand")
+        self._hand = (int(hand.id), float(hand.mass[0]), hand.inertia.copy())
         self.reset()
+        # d_gmp: the grip middle point's distance from the pivot (the world origin) at rest, m
+        self.grip_arm = float(np.linalg.norm(d.site("grip_mid").xpos))
+
+    def set_hand(self, on: bool) -> None:
+        """Put the compiled hand mass on the grip, or take it off (the pilot lets go)."""
+        hid, mass, inertia = self._hand
+        self.model.body_mass[hid] = mass if on else 0.0
+        self.model.body_inertia[hid] = inertia if on else 0.0
 
     def visual(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The model with its visual geoms, posed as the plant is now (for rendering)."""
@@ -167,8 +178,10 @@ class Plant:
             act.reset()
         self._buffer = [(0.0, 0.0)] * self.d
         self._head = 0
-        self.applied = (0.0, 0.0)   # delayed demand reaching the actuators, N m per axis
+        self.applied = (0.0, 0.0)   # demand reaching the actuators (delayed + local), N m
         self.saturated = 0          # control periods with a demand beyond the axis limit
+        self.hand_torque = (0.0, 0.0)   # the hand's torque per axis, mean of the last period
+        self.set_hand(True)
         self.state()
 
     def state(self) -> tuple[float, float, float, float]:
@@ -179,8 +192,12 @@ class Plant:
         self.rates = (v[va[0]], v[va[1]])
         return self.angles + self.rates
 
-    def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float) -> None:
-        """One control period: torque demands and load torques (N m) per axis."""
+    def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float,
+             local: tuple[float, float] | None = None, hand: tuple | None = None) -> None:
+        """One control period: torque demands and load torques (N m) per axis; ``local``: the
+        local loop's torques (N m, added after the delay); ``hand``: per axis (K, B, theta_i,
+        omega_i, F) of a hand on the grip, whose torque K (theta_i - theta) + B (omega_i -
+        omega) + F is applied every physics step."""
         lim = self.torque_limit
         if u_pitch > lim or u_pitch < -lim or u_roll > lim or u_roll < -lim:
             self.saturated += 1
@@ -193,6 +210,9 @@ class Plant:
             self._head = h + 1 if h + 1 < self.d else 0
         else:
             up, ur = u_pitch, u_roll
+        if local is not None:
+            up += local[0]
+            ur += local[1]
         self.applied = (up, ur)
         a = self.actuators
         ctrl = self._ctrl_arr
@@ -202,10 +222,33 @@ class Plant:
         if ur != 0.0 or not (a[2].idle and a[3].idle):
             ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1], self.rates[1])
         frc = self._frc_arr
-        frc[self._vadr[0]] = -load_pitch
-        frc[self._vadr[1]] = -load_roll
-        mujoco.mj_step(self.model, self.data, self.n_sub)
+        if hand is None:
+            frc[self._vadr[0]] = -load_pitch
+            frc[self._vadr[1]] = -load_roll
+            mujoco.mj_step(self.model, self.data, self.n_sub)
+            self.hand_torque = _NO_HAND
+        else:
+            self._step_with_hand(load_pitch, load_roll, hand)
         self.state()
+
+    def _step_with_hand(self, load_pitch: float, load_roll: float, hand: tuple) -> None:
+        (kp, bp, tp0, wp0, fp), (kr, br, tr0, wr0, fr) = hand
+        q, v, frc = self._qpos, self._qvel, self._frc_arr
+        (qp, qr), (vp, vr) = self._qadr, self._vadr
+        m, d = self.model, self.data
+        sum_p = sum_r = 0.0
+        for _ in range(self.n_sub):
+            hp = kp * (tp0 - q.item(qp)) + bp * (wp0 - v.item(vp)) + fp
+            hr = kr * (tr0 - q.item(qr)) + br * (wr0 - v.item(vr)) + fr
+            frc[vp] = hp - load_pitch
+            frc[vr] = hr - load_roll
+            mujoco.mj_step(m, d)
+            sum_p += hp
+            sum_r += hr
+        self.hand_torque = (sum_p / self.n_sub, sum_r / self.n_sub)
+
+
+_NO_HAND = (0.0, 0.0)
 
 
 def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:

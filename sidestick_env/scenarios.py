@@ -6,7 +6,12 @@ metrics, plots, recordings and files read, so a scenario built by hand works eve
 one does. Every figure in it is printed next to the results it shaped (:meth:`Scenario.to_dict`).
 ``random`` draws its plant, load and noise from stated ranges with the environment's seed.
 
-May import: base, plant (for :class:`~.plant.PlantChanges`).
+A scenario may put a pilot's hand on the grip (:class:`~.pilot.Pilot`: arm impedance, intent,
+when it holds) and give the inceptor a local loop (:class:`~.haptics.LocalLoop`: the feel law,
+its latency, back-drive, override); with back-drive, the references are the flight computer's
+position commands.
+
+May import: base, plant (for :class:`~.plant.PlantChanges`), pilot, haptics.
 """
 
 from __future__ import annotations
@@ -18,8 +23,11 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from .base.feel import AxisFeel, FeelLaw
 from .base.params import check_range
 from .base.units import AXES, DEG, TRAVEL
+from .haptics import LocalLoop, Override
+from .pilot import Pilot, Profile
 from .plant import PlantChanges
 
 
@@ -116,6 +124,8 @@ class Scenario:
     noise: Noise = Noise()
     randomize: RandomRanges | None = None
     source: str = ""                                  # which paper figure, or "ours"
+    pilot: Pilot | None = None                        # a hand on the grip
+    local_loop: LocalLoop | None = None               # the inceptor's local feel loop
 
     def __post_init__(self) -> None:
         check_range("duration", self.duration, 1e-3, 3600.0, "s")
@@ -124,6 +134,9 @@ class Scenario:
         for axis in list(self.references) + list(self.loads):
             if axis not in AXES:
                 raise ValueError(f"scenario {self.name!r}: unknown axis {axis!r}; allowed {AXES}")
+        if self.pilot is not None and self.plant.hand_mass:
+            raise ValueError(f"scenario {self.name!r}: the hand's mass comes with the pilot "
+                             f"(pilot.hand_mass); leave plant.hand_mass at 0")
         for axis, ref in self.references.items():
             if ref.peak > TRAVEL + 1e-9:
                 raise ValueError(f"scenario {self.name!r}: {axis} reference peak "
@@ -198,6 +211,23 @@ class Scenario:
         for key, kind in (("plant", PlantChanges), ("noise", Noise)):
             if key in fields:
                 fields[key] = build(kind, fields[key], key)
+        if fields.get("pilot") is not None:
+            pilot = dict(fields["pilot"])
+            for part in ("intent", "force"):
+                pilot[part] = {axis: build(Profile, {"points": tuple(map(tuple, p["points"]))},
+                                           f"pilot.{part}.{axis}")
+                               for axis, p in dict(pilot.get(part) or {}).items()}
+            if "hold" in pilot:
+                pilot["hold"] = tuple(pilot["hold"])
+            fields["pilot"] = build(Pilot, pilot, "pilot")
+        if fields.get("local_loop") is not None:
+            loop = dict(fields["local_loop"])
+            laws = dict(dict(loop.get("feel") or {}).get("axes") or {})
+            loop["feel"] = FeelLaw({axis: build(AxisFeel, law, f"local_loop.feel.{axis}")
+                                    for axis, law in laws.items()})
+            if "override" in loop:
+                loop["override"] = build(Override, loop["override"], "local_loop.override")
+            fields["local_loop"] = build(LocalLoop, loop, "local_loop")
         if fields.get("randomize") is not None:
             fields["randomize"] = build(RandomRanges, {k: tuple(v) for k, v in
                                                        dict(fields["randomize"]).items()},
@@ -234,6 +264,54 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
     Scenario("random", "the step with J, B, hand mass, load and noise drawn per episode",
              1.0, {"pitch": Step(PAPER_STEP)}, randomize=RandomRanges(), source="ours"),
 ]}
+
+
+def _haptic() -> list[Scenario]:
+    """The haptic scenarios: a pilot at the grip, the default feel in a 1 ms local loop, no
+    torque from the policy needed (``controllers.make("none")``). Their figures: DESIGN §7."""
+    loop = LocalLoop()
+    reach = 23 * DEG   # the arm aims past the travel: a forcing arm leads the stick by ~8 deg
+
+    def sweep(axis: str) -> Scenario:
+        return Scenario(
+            f"feel_sweep{'' if axis == 'pitch' else '_roll'}",
+            f"the pilot (forcing arm) drives the {axis} grip slowly through the full travel and "
+            f"back in 60 s: measured torque against displacement is the paper's Fig. 3",
+            60.0, {axis: Step(0.0)}, local_loop=loop, source="paper Fig. 3",
+            pilot=Pilot("forcing", intent={axis: Profile(((0.0, 0.0), (15.0, reach),
+                                                          (45.0, -reach), (60.0, 0.0)))}))
+
+    def release(axis: str) -> Scenario:
+        return Scenario(
+            f"release{'' if axis == 'pitch' else '_roll'}",
+            f"the pilot holds the {axis} grip at 12 deg, lets go at 1.5 s: the stick returns to "
+            f"centre on its own (stick-free dynamics)",
+            8.0, {axis: Step(0.0)}, local_loop=loop, source="ours (DESIGN §7)",
+            pilot=Pilot("forcing", hold=(0.0, 1.5),
+                        intent={axis: Profile(((0.0, 0.0), (0.5, 18.2 * DEG)))}))
+
+    return [
+        sweep("pitch"), sweep("roll"), release("pitch"), release("roll"),
+        Scenario("force_pulse", "a relaxed pilot at the centre pushes the pitch grip with 1.5 N m "
+                 "for 0.3 s from 0.5 s", 2.0, {"pitch": Step(0.0)}, local_loop=loop,
+                 pilot=Pilot("relaxed", force={"pitch": Profile(
+                     ((0.5, 0.0), (0.51, 1.5), (0.8, 1.5), (0.81, 0.0)))}), source="ours"),
+        Scenario("soft_stop", "a relaxed pilot pushes the pitch grip with up to 3.5 N m, through "
+                 "the 11 deg soft stop and back (6 s)", 6.0, {"pitch": Step(0.0)},
+                 local_loop=loop, pilot=Pilot("relaxed", force={"pitch": Profile(
+                     ((0.0, 0.0), (3.0, 3.5), (6.0, 0.0)))}), source="ours"),
+        Scenario("backdrive_override",
+                 "the flight computer commands pitch 8 deg at 0.5 s through the 50 ms path and "
+                 "the feel back-drives the stick (hands-off); the pilot grabs it at 2 s, holds, "
+                 "pulls from 2.5 s (arm aimed at -25 deg) and so overrides the autopilot",
+                 5.0, {"pitch": Step(8 * DEG, 0.5)},
+                 local_loop=dataclasses.replace(loop, backdrive=True),
+                 pilot=Pilot("positioning", hold=(2.0, math.inf), intent={"pitch": Profile(
+                     ((2.0, 8 * DEG), (2.5, 8 * DEG), (3.0, -25 * DEG)))}), source="ours"),
+    ]
+
+
+SCENARIOS |= {s.name: s for s in _haptic()}
 
 
 def get_scenario(name: str | Scenario) -> Scenario:

@@ -9,13 +9,18 @@ model only when the true plant changes; :meth:`step` advances one control period
 period did (a float, or a tuple per axis in the order pitch, roll, or per actuator in the order
 pitch_a, pitch_b, roll_a, roll_b). A new dict each time: keep it, it does not change.
 
+A scenario's pilot (:mod:`.pilot`) puts a hand on the grip whose impedance torque the plant
+applies every physics step; its local loop (:mod:`.haptics`) renders the feel each period
+beside the policy's torque, which arrives through the t_d path.
+
 The gymnasium env (:mod:`.env`) is a thin wrapper around it.
 
-May import: base, magnetics, plant, scenarios.
+May import: base, magnetics, plant, pilot, haptics, scenarios.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +31,14 @@ from .base.linear import PlantModel
 from .base.params import Drive, Timing, describe
 from .base.signals import SIMULATED
 from .base.units import AXES
+from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
 from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
+_ZERO = (0.0, 0.0)
+_NO_OVERRIDE = (False, False)
 NAMES = tuple(s.name for s in SIMULATED)
 
 
@@ -82,15 +90,28 @@ class Simulation:
         else:
             self._noise = None
         self.k = 0
+        if self._render is not None:
+            self._render.reset()
+        self._held = True   # the plant starts with the hand on
         self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
         """One control period under the torque demands (N m) of both axes (0 for an axis the
         scenario does not control)."""
-        plant = self.plant
+        plant, k = self.plant, self.k
         before = plant.saturated
-        load = self._load[self.k]
-        plant.step(u_pitch, u_roll, load[0], load[1])
+        load = self._load[k]
+        local = hand = None
+        if self._render is not None:
+            v = self.values
+            local = self._render.step(v["measured_angle"], v["measured_rate"], self._cmd[k],
+                                      v["pilot_torque"])
+        if self._hand is not None:
+            hand = self._hand[k]
+            if (hand is not None) != self._held:
+                self._held = hand is not None
+                plant.set_hand(self._held)
+        plant.step(u_pitch, u_roll, load[0], load[1], local, hand)
         self.k += 1
         self._update((u_pitch, u_roll), plant.saturated > before)
 
@@ -106,6 +127,8 @@ class Simulation:
         ref = self._ref[k]
         nz = self._noise[k] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
+        hand = p.hand_torque
+        r = self._render
         self.values = {
             "time": k * self.timing.control_period,
             "angle": angle,
@@ -127,16 +150,33 @@ class Simulation:
             + a3.current_limited,
             "voltage_limited": a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
             + a3.voltage_limited,
+            "pilot_torque": hand,
+            "grip_force": (hand[0] / p.grip_arm, hand[1] / p.grip_arm),
+            "local_torque": r.applied if r is not None else _ZERO,
+            "feel_command": r.command if r is not None else _ZERO,
+            "passivity_energy": r.observed if r is not None else _ZERO,
+            "overridden": tuple(r.overridden) if r is not None else _NO_OVERRIDE,
         }
 
     # --- construction --------------------------------------------------------------------
     def _build(self, scenario: Scenario) -> None:
-        if self.plant is None or self.plant.changes != scenario.plant:
-            self.plant = Plant(scenario.plant, self.timing, self.torque_map, self.drive,
+        changes = scenario.plant
+        if scenario.pilot is not None:   # compiled with the hand on; taken off when it lets go
+            changes = dataclasses.replace(changes, hand_mass=scenario.pilot.hand_mass)
+        if self.plant is None or self.plant.changes != changes:
+            self.plant = Plant(changes, self.timing, self.torque_map, self.drive,
                                self.ideal_current_loop, self.mjcf)
             self._truth = None
         self.realized = scenario
         t = np.arange(self.n_steps + 1) * self.timing.control_period
+        self._hand = scenario.pilot.grip(t) if scenario.pilot is not None else None
+        loop = scenario.local_loop
+        self._render = None
+        if loop is not None:
+            self._render = Renderer(loop, self.timing.control_period)
+            c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
+            self._cmd = np.stack([c[f"{a}_{x}"] for a in AXES for x in ("ref", "ref_rate")],
+                                 axis=1).tolist()
         s = scenario.sample(t)
         # per step k: (pitch ref, pitch ref rate, roll ref, roll ref rate) and (pitch, roll) load
         self._ref = np.stack([s[f"{a}_{x}"] for a in AXES for x in ("ref", "ref_rate")],
@@ -168,6 +208,9 @@ class Simulation:
         """Every assumed figure that shapes this simulation's results."""
         rows = describe(self.timing, "timing.") + describe(self.drive, "drive.")
         tm = self.torque_map
+        scenario = self.realized or self.scenario
+        if scenario.local_loop is not None:
+            rows += scenario.local_loop.rows()
         rows += [
             {"name": "torque_map", "value": tm.method, "unit": "", "source": "design",
              "note": f"Kt_nom {tm.kt_nominal:.4f} N m/A, ripple +-{100 * tm.ripple:.2f} %, "

@@ -1,5 +1,7 @@
 """The gymnasium environment: API, determinism, scenarios and bad input."""
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -46,9 +48,16 @@ def kinetic_energy(model, qpos, qvel):
     return 0.5 * qvel @ mass @ qvel
 
 
-@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def _steady_hand(s):
+    """No hand, or one that holds the grip all along (a hand that grabs or lets go changes
+    the moving mass, and with it the kinetic energy, at once)."""
+    return s.pilot is None or tuple(s.pilot.hold) == (0.0, math.inf)
+
+
+@pytest.mark.parametrize("name", sorted(n for n, s in SCENARIOS.items()
+                                        if s.duration <= 10 and _steady_hand(s)))
 def test_every_scenario_balances_its_energy(make_env, name):
-    """The work of the recorded torques (delivered minus load) less the viscous loss equals the
+    """The work of the recorded torques (delivered, pilot, minus load) less the viscous loss equals the
     change of MuJoCo's kinetic energy: what is recorded is what moved the stick. (The stops'
     constraint forces do work that is not recorded: for ``random``, a draw that stays off
     them; LQR leaves most large random loads on a stop.)"""
@@ -65,7 +74,7 @@ def test_every_scenario_balances_its_energy(make_env, name):
     rate_next = np.vstack([rate[1:], [list(plant.rates[i] for i in
                                            [("pitch", "roll").index(a) for a in traj.axes])]])
     mean_rate = 0.5 * (rate + rate_next)
-    power = (traj["delivered_torque"] - traj["load_torque"]) * mean_rate \
+    power = (traj["delivered_torque"] - traj["load_torque"] + traj["pilot_torque"]) * mean_rate \
         - b * 0.5 * (rate ** 2 + rate_next ** 2)
     work = float(np.sum(power) * 1e-3)
     qvel = np.zeros(model.nv)

@@ -63,6 +63,9 @@ class Drive:
         1000.0, "Hz", "assumed", "closed-loop current (i_q) bandwidth, i_d held at 0")
     thermal_resistance: float = figure(2.5, "K/W", "assumed", "winding to ambient")
     ambient_temperature: float = figure(20.0, "degC", "assumed", "also the magnet temperature")
+    ripple_compensation: bool = figure(
+        False, "", "assumed", "i_q reference from the map's Kt(theta) instead of the mean Kt "
+        "(torque-ripple compensation; off: plain field-oriented control)")
 
     def __post_init__(self) -> None:
         check_range("bus_voltage", self.bus_voltage, 1.0, 1000.0, "V")
@@ -70,6 +73,9 @@ class Drive:
         check_range("current_bandwidth", self.current_bandwidth, 1.0, 1e5, "Hz")
         check_range("thermal_resistance", self.thermal_resistance, 1e-3, 1e4, "K/W")
         check_range("ambient_temperature", self.ambient_temperature, -60.0, 120.0, "degC")
+        if not isinstance(self.ripple_compensation, bool):
+            raise ValueError(f"ripple_compensation = {self.ripple_compensation!r}: allowed "
+                             f"True or False")
 
     @property
     def max_phase_voltage(self) -> float:

@@ -82,8 +82,9 @@ SIGNALS: tuple[Signal, ...] = (
       1.0),
     S("demand", "N m", AXIS, "torque demand the policy sent (the action), before saturation",
       group="torque", logged=True),
-    S("applied", "N m", AXIS, "the saturated demand leaving the t_d delay line, shared by the "
-      "axis's two actuators", group="torque", role="light", line=1.0, shown=False),
+    S("applied", "N m", AXIS, "what reaches the axis's two actuators: the saturated demand "
+      "leaving the t_d delay line plus the local loop's torque", group="torque", role="light",
+      line=1.0, shown=False),
     S("delivered_torque", "N m", AXIS, "torque the axis's two actuators delivered, period mean "
       "(MJCF motors)", group="torque", role="dark", line=2.0, logged=True),
     S("load_torque", "N m", AXIS, "external load torque on the joint, opposing positive motion",
@@ -98,6 +99,21 @@ SIGNALS: tuple[Signal, ...] = (
     S("saturation_count", "periods", ONE, "periods saturated so far this episode"),
     S("current_limited", "periods", ONE, "actuator periods limited to rated current so far"),
     S("voltage_limited", "periods", ONE, "actuator periods limited by the bus voltage so far"),
+    S("pilot_torque", "N m", AXIS, "torque the pilot's hand applied about the joint, mean over "
+      "the period (the grip force sensor; 0 hands-off)", group="torque", role="dark", line=1.5,
+      logged=True),
+    S("grip_force", "N", AXIS, "the pilot's force at the grip middle point, pilot_torque / d_gmp "
+      "(fore-aft for pitch, lateral for roll)", group="force"),
+    S("local_torque", "N m", AXIS, "the local loop's torque reaching the actuators this period "
+      "(feel law, passivity damping; 0 without a local loop)", group="torque", role="light",
+      line=1.0),
+    S("feel_command", "rad", AXIS, "the angle the local loop centres the feel on: the back-drive "
+      "command after the t_d path (0 unless back-driving)", group="position", role="ref",
+      line=1.0, shown=False),
+    S("passivity_energy", "J", AXIS, "the local loop's passivity observer E(n) at the start of "
+      "the period: energy its rendering generated beyond the ideal law so far (> 0: the rendering "
+      "is not passive by itself)", group="energy"),
+    S("overridden", "", AXIS, "1 once the pilot has overridden the back-drive on the axis"),
     S("reward", "rad^2", ONE, "-sum over the controlled axes of (r - theta)^2 after the period",
       group="reward", source=ENV),
 )

@@ -129,7 +129,7 @@ def run_episode(env, policy, seed: int | None = None,
             progress(k, n)
         if terminated or truncated:
             break
-    return _trajectory(base, policy, seed, records, rewards, tel)
+    return _trajectory(base, policy, seed, records, rewards, tel, truth)
 
 
 def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
@@ -145,7 +145,7 @@ def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
     return np.fromiter(items, np.float64, n)
 
 
-def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
+def _trajectory(base, policy, seed, records, rewards, tel, truth) -> Trajectory:
     n = len(rewards)
     ax = [AXES.index(a) for a in base.axes]
     states, periods = records[:n], records[1:n + 1]
@@ -164,6 +164,8 @@ def _trajectory(base, policy, seed, records, rewards, tel) -> Trajectory:
         "dt": base.timing.control_period,
         "delay": base.timing.delay,
         "torque_limit": base.torque_limit,
+        "grip_arm": base.plant.grip_arm,
+        "true_inertia": {m.axis: m.J for m in truth},
         "saturation_count": int(signals["saturation_count"][-1]),
         "current_limited": int(signals["current_limited"][-1]),
         "voltage_limited": int(signals["voltage_limited"][-1]),

@@ -95,3 +95,79 @@ def write_figures(comp, out: Path) -> list[Path]:
         if s not in ("nominal_step", "disturbed"):
             paths.append(tracking(comp, s, out / f"position_{s}.png", f"Position, {s}"))
     return paths
+
+
+def force_feel(runs: dict, path: Path) -> Path:
+    """The paper's Fig. 3 reproduced: each axis's law S(theta) and the torque the pilot
+    measured at the grip over the slow sweep (out and back), with the grip force on the right
+    axis."""
+    keys = [k for k in ("feel_sweep", "feel_sweep_roll") if k in runs]
+    fig, axes = plt.subplots(1, len(keys), figsize=(6 * len(keys), 4.6), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        traj = runs[key]
+        axis = traj.axes[0]
+        law = traj.scenario.local_loop.feel[axis]
+        grid = np.linspace(-18, 18, 721) * DEG
+        ax.plot(grid / DEG, [law.static(x) for x in grid], "k-", lw=1.2, label="law S(θ)")
+        ax.plot(traj["angle"][:, 0] / DEG, traj["pilot_torque"][:, 0], color=hex_color("lqr"),
+                lw=0.8, alpha=0.8, label="measured at the grip (sweep out and back)")
+        for edge, name in ((law.breakout_angle, "breakout"), (law.soft_stop_angle, "soft stop"),
+                           (law.hard_stop_angle, "virtual hard stop")):
+            ax.axvline(edge / DEG, color="0.7", lw=0.6, ls=":")
+            ax.text(edge / DEG, 0.0, f" {name}", fontsize=7, rotation=90, va="bottom",
+                    color="0.4")
+        ax.set_xlabel(f"{axis} angle θ (deg)")
+        ax.set_ylabel("pilot torque (N m)")
+        arm = traj.meta.get("grip_arm", 0.16)
+        right = ax.secondary_yaxis("right", functions=(lambda t: t / arm, lambda f: f * arm))
+        right.set_ylabel(f"grip force at d_gmp = {arm:g} m (N)")
+        ax.set_title(f"Force feel, {axis} (paper Fig. 3)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+MARKS = {"passive": ("o", "#2ca02c"), "not passive": ("^", "#ff7f0e"), "unstable": ("x", "#d62728")}
+
+
+def stability_map(cells: list[dict], path: Path, dt: float = 1e-3) -> Path:
+    """Gradient against loop latency per mechanism damping, hands-off and with a relaxed
+    pilot: each cell's mark beside the bound b > K (T/2 + t_loop)."""
+    dampings = sorted({c["damping"] for c in cells})
+    fig, axes = plt.subplots(2, len(dampings), figsize=(4.2 * len(dampings), 7.2),
+                             sharex=True, sharey=True, squeeze=False)
+    for col, b in enumerate(dampings):
+        for row, pilot in enumerate((False, True)):
+            ax = axes[row, col]
+            group = [c for c in cells if c["damping"] == b and c["pilot"] == pilot]
+            lat = sorted({c["latency"] for c in group})
+            fine = np.linspace(0.0, max(lat), 200)
+            ax.plot(fine * 1e3, b / (dt / 2 + fine), "k--", lw=1.0,
+                    label="passive: b > K (T/2 + t_loop)")
+            if pilot:
+                arm = group[0]["coupled_bound"] * (dt / 2 + group[0]["latency"])
+                ax.plot(fine * 1e3, arm / (dt / 2 + fine), "k:", lw=1.0,
+                        label="with the arm's damping")
+            for mark, (shape, color) in MARKS.items():
+                sel = [c for c in group if c["mark"] == mark]
+                ax.scatter([c["latency"] * 1e3 for c in sel], [c["gradient"] for c in sel],
+                           marker=shape, color=color, s=40, label=mark)
+            ax.set_yscale("log")
+            ax.set_xscale("symlog", linthresh=1.0)
+            ax.set_title(f"b = {b:g} N m s/rad, {'relaxed pilot' if pilot else 'hands-off'}",
+                         fontsize=9)
+            ax.grid(alpha=0.3, which="both")
+            if row == 1:
+                ax.set_xlabel("local loop latency t_loop (ms)")
+            if col == 0:
+                ax.set_ylabel("feel gradient K (N m/rad)")
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    axes[1, 0].legend(fontsize=7, loc="lower left")
+    fig.suptitle("Stability and passivity of the rendered feel (T = 1 ms)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

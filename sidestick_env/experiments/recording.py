@@ -58,6 +58,8 @@ VIEWS: dict[str, str | None] = {
     "sliding_surface": "sliding surface σ, adaptive gain ρ",
     "current": "current i_q (A)",
     "temperature": "winding temperature (degC)",
+    "force": "pilot's grip force (N)",
+    "energy": "passivity observer (J)",
     "telemetry": "other policy telemetry",
     "reward": None,
 }
@@ -244,6 +246,11 @@ def log_trajectory(rec: rr.RecordingStream, scenario: str, controller: str, traj
     for j, axis in enumerate(traj.axes):
         angles[:, AXES.index(axis)] = traj.signals["angle"][:, j]
     send(rec, run, stick, traj.time, values, angles)
+    if traj.scenario.pilot is not None:   # the pilot's force as an arrow at the grip
+        force = np.zeros((len(traj), len(AXES)))
+        for j, axis in enumerate(traj.axes):
+            force[:, AXES.index(axis)] = traj.signals["grip_force"][:, j]
+        stick.send_force(rec, f"{run.path}/gimbal", time_column(traj.time), force)
     return run
 
 

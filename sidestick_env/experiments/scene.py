@@ -25,6 +25,7 @@ from ..plant import PlantChanges, build_model
 
 GRIP_GEOM = "grip"      # drawn in the controller's colour
 LABEL_SITE = "grip_mid"  # the controller's name is written 0.05 m above it
+FORCE_SCALE = 0.005     # m of arrow per N of the pilot's grip force
 
 
 def xyzw(q_wxyz: np.ndarray) -> np.ndarray:
@@ -127,6 +128,7 @@ class Gimbal:
         if grip.bodyid[0] != site.bodyid[0]:
             raise ValueError(f"geom {GRIP_GEOM!r} and site {LABEL_SITE!r} must share a body")
         self._grip = (int(grip.id), int(grip.bodyid[0]), site.pos + (0.0, 0.0, 0.05))
+        self._site = site.pos.copy()
         # Built once, as static chunks: converting shapes is most of the cost of logging
         # them. All of a body's shapes sit on the body's own entity (one chunk per body).
         self._world = self._shapes(0, skip=grip.id)
@@ -170,6 +172,19 @@ class Gimbal:
             if np.any(m.body_quat[b] != (1.0, 0.0, 0.0, 0.0)):
                 q = quat_mul(xyzw(m.body_quat[b]), q)
             rec.send_columns(root + self.paths[b], indexes=[time], columns=[quaternion_column(q)])
+
+    def send_force(self, rec: rr.RecordingStream, root: str, time: rr.TimeColumn,
+                   force: np.ndarray, scale: float = FORCE_SCALE) -> None:
+        """The pilot's grip force over time as an arrow at the grip middle point, in the
+        stick's frame (so it tilts with it): ``force`` (N, 2) N, pitch (along +x, the
+        direction positive pitch moves the grip) and roll (along -y)."""
+        body = self._grip[1]
+        n = len(force)
+        vectors = np.zeros((n, 3))
+        vectors[:, 0], vectors[:, 1] = scale * force[:, 0], -scale * force[:, 1]
+        columns = rr.Arrows3D.columns(vectors=vectors, origins=np.tile(self._site, (n, 1)))
+        rec.send_columns(f"{root}{self.paths[body]}/pilot_force", indexes=[time],
+                         columns=columns)
 
     def _shapes(self, body: int, skip: int = -1, only: int | None = None,
                 color: Sequence[int] | None = None) -> list[object]:
