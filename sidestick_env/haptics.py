@@ -102,7 +102,7 @@ class Renderer:
         self.last_rate = [0.0, 0.0]
         self.applied = (0.0, 0.0)       # what reaches the actuators this period
         self.timer = [0, 0]            # periods the pilot's torque has exceeded the threshold
-        self.overridden = [False, False]
+        self.overridden = (False, False)
         self.command = (0.0, 0.0)
 
     def step(self, angle, rate, command, pilot_torque) -> tuple[float, float]:
@@ -121,7 +121,7 @@ class Renderer:
                 over = abs(pilot_torque[i]) > spec.override.threshold
                 self.timer[i] = self.timer[i] + 1 if over else 0
                 if over and self.timer[i] >= self.persist:
-                    self.overridden[i] = True
+                    self.overridden = tuple(o or a == i for a, o in enumerate(self.overridden))
             if spec.backdrive and not self.overridden[i]:
                 # the command, rate limited: the stick is moved, not kicked
                 step = spec.backdrive_rate * dt

@@ -3,9 +3,9 @@
 The pilot's torque about each joint is ``T = K (theta_i - theta) + B (omega_i - omega) + F``:
 the arm's stiffness K and damping B pull the stick toward the intended angle theta_i(t) (the
 arm's equilibrium point, which may lie beyond the travel when the pilot pushes against the
-feel), and F(t) is a voluntary torque. The plant applies it every physics step from the state
-then; it is measured as a grip force sensor would (``pilot_torque``, ``grip_force`` =
-torque / d_gmp). The hand's mass sits on the grip while the pilot holds it
+feel), and F(t) is a voluntary torque. The plant has MuJoCo apply it every physics step (the
+arm as the joint's passive spring and damping); it is measured as a grip force sensor would,
+at each period's mean state (``pilot_torque``, ``grip_force`` = torque / d_gmp). The hand's mass sits on the grip while the pilot holds it
 (``hold = (grab, release)``), and leaves with the hand.
 
 Impedance presets (DESIGN §7, at d_gmp = 0.16 m): relaxed, positioning and forcing tasks.
@@ -126,6 +126,11 @@ class Pilot:
         k, b = PRESETS[self.impedance]
         return (k if self.stiffness is None else float(self.stiffness),
                 b if self.damping is None else float(self.damping))
+
+    @property
+    def impedance_per_axis(self) -> tuple[tuple[float, float], ...]:
+        """(stiffness, damping) of the arm on each axis (pitch, roll)."""
+        return (self.arm,) * len(AXES)
 
     def holds(self, t: float) -> bool:
         return self.hold[0] <= t < self.hold[1]

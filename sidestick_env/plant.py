@@ -5,7 +5,9 @@ damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.Mj
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
 the axis limit (counted) -> transport delay t_d -> plus the local loop's torque -> the two
 actuators of the axis share the demand equally -> MuJoCo integrates with the load torques and,
-when a hand holds the grip, the hand's impedance torque computed every physics step.
+when a hand holds the grip, the hand's impedance: its stiffness and damping are the joint's
+passive spring (its rest angle the arm's aim) and extra joint damping, so MuJoCo applies them
+every physics step (the damping implicitly, as it does the mechanism's own).
 
 May import: base, magnetics, actuator, MuJoCo.
 """
@@ -150,15 +152,24 @@ class Plant:
         self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
         hand = m.body("hand")
         self._hand = (int(hand.id), float(hand.mass[0]), hand.inertia.copy())
+        self._jnt = [int(m.joint(a).id) for a in AXES]
+        self.mechanism_damping = [float(m.dof_damping[v]) for v in self._vadr]   # b, N m s/rad
+        self._spring = m.qpos_spring
         self.reset()
         # d_gmp: the grip middle point's distance from the pivot (the world origin) at rest, m
         self.grip_arm = float(np.linalg.norm(d.site("grip_mid").xpos))
 
-    def set_hand(self, on: bool) -> None:
-        """Put the compiled hand mass on the grip, or take it off (the pilot lets go)."""
+    def set_hand(self, on: bool, impedance: tuple | None = None) -> None:
+        """Put the compiled hand mass on the grip, or take it off (the pilot lets go), with
+        the arm's (stiffness N m/rad, damping N m s/rad) per axis while it holds."""
+        m = self.model
         hid, mass, inertia = self._hand
-        self.model.body_mass[hid] = mass if on else 0.0
-        self.model.body_inertia[hid] = inertia if on else 0.0
+        m.body_mass[hid] = mass if on else 0.0
+        m.body_inertia[hid] = inertia if on else 0.0
+        for i, (j, v) in enumerate(zip(self._jnt, self._vadr)):
+            k, b = impedance[i] if on and impedance is not None else (0.0, 0.0)
+            m.jnt_stiffness[j] = k
+            m.dof_damping[v] = self.mechanism_damping[i] + b
 
     def visual(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The model with its visual geoms, posed as the plant is now (for rendering)."""
@@ -180,8 +191,8 @@ class Plant:
         self._head = 0
         self.applied = (0.0, 0.0)   # demand reaching the actuators (delayed + local), N m
         self.saturated = 0          # control periods with a demand beyond the axis limit
-        self.hand_torque = (0.0, 0.0)   # the hand's torque per axis, mean of the last period
-        self.set_hand(True)
+        self.hand_torque = NO_HAND   # the hand's torque per axis over the last period, N m
+        self.set_hand(True)   # the compiled hand, no arm: as the MJCF says
         self.state()
 
     def state(self) -> tuple[float, float, float, float]:
@@ -196,8 +207,9 @@ class Plant:
              local: tuple[float, float] | None = None, hand: tuple | None = None) -> None:
         """One control period: torque demands and load torques (N m) per axis; ``local``: the
         local loop's torques (N m, added after the delay); ``hand``: per axis (K, B, theta_i,
-        omega_i, F) of a hand on the grip, whose torque K (theta_i - theta) + B (omega_i -
-        omega) + F is applied every physics step."""
+        omega_i, F) of the hand holding the grip (its impedance set by :meth:`set_hand`),
+        whose torque K (theta_i - theta) + B (omega_i - omega) + F MuJoCo applies every
+        physics step."""
         lim = self.torque_limit
         if u_pitch > lim or u_pitch < -lim or u_roll > lim or u_roll < -lim:
             self.saturated += 1
@@ -222,33 +234,30 @@ class Plant:
         if ur != 0.0 or not (a[2].idle and a[3].idle):
             ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1], self.rates[1])
         frc = self._frc_arr
+        vp, vr = self._vadr
         if hand is None:
-            frc[self._vadr[0]] = -load_pitch
-            frc[self._vadr[1]] = -load_roll
+            frc[vp] = -load_pitch
+            frc[vr] = -load_roll
             mujoco.mj_step(self.model, self.data, self.n_sub)
-            self.hand_torque = _NO_HAND
-        else:
-            self._step_with_hand(load_pitch, load_roll, hand)
+            self.hand_torque = NO_HAND
+            self.state()
+            return
+        (kp, bp, tp, wp, fp), (kr, br, tr, wr, fr) = hand
+        spring, (qp, qr) = self._spring, self._qadr
+        spring[qp], spring[qr] = tp, tr
+        # the arm's damping pulls toward the aim's rate: its B omega_i part is a torque
+        frc[vp] = fp + bp * wp - load_pitch
+        frc[vr] = fr + br * wr - load_roll
+        (p0, r0), (vp0, vr0) = self.angles, self.rates
+        mujoco.mj_step(self.model, self.data, self.n_sub)
         self.state()
-
-    def _step_with_hand(self, load_pitch: float, load_roll: float, hand: tuple) -> None:
-        (kp, bp, tp0, wp0, fp), (kr, br, tr0, wr0, fr) = hand
-        q, v, frc = self._qpos, self._qvel, self._frc_arr
-        (qp, qr), (vp, vr) = self._qadr, self._vadr
-        m, d = self.model, self.data
-        sum_p = sum_r = 0.0
-        for _ in range(self.n_sub):
-            hp = kp * (tp0 - q.item(qp)) + bp * (wp0 - v.item(vp)) + fp
-            hr = kr * (tr0 - q.item(qr)) + br * (wr0 - v.item(vr)) + fr
-            frc[vp] = hp - load_pitch
-            frc[vr] = hr - load_roll
-            mujoco.mj_step(m, d)
-            sum_p += hp
-            sum_r += hr
-        self.hand_torque = (sum_p / self.n_sub, sum_r / self.n_sub)
+        # the grip sensor: the hand's torque at the period's mean state
+        (p1, r1), (vp1, vr1) = self.angles, self.rates
+        self.hand_torque = (kp * (tp - 0.5 * (p0 + p1)) + bp * (wp - 0.5 * (vp0 + vp1)) + fp,
+                            kr * (tr - 0.5 * (r0 + r1)) + br * (wr - 0.5 * (vr0 + vr1)) + fr)
 
 
-_NO_HAND = (0.0, 0.0)
+NO_HAND = (0.0, 0.0)
 
 
 def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:

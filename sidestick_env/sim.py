@@ -33,7 +33,7 @@ from .base.signals import SIMULATED
 from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
-from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
+from .plant import NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
@@ -92,7 +92,7 @@ class Simulation:
         self.k = 0
         if self._render is not None:
             self._render.reset()
-        self._held = True   # the plant starts with the hand on
+        self._held = None   # the hand and arm are set at the first step
         self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
@@ -110,7 +110,7 @@ class Simulation:
             hand = self._hand[k]
             if (hand is not None) != self._held:
                 self._held = hand is not None
-                plant.set_hand(self._held)
+                plant.set_hand(self._held, self.realized.pilot.impedance_per_axis)
         plant.step(u_pitch, u_roll, load[0], load[1], local, hand)
         self.k += 1
         self._update((u_pitch, u_roll), plant.saturated > before)
@@ -128,6 +128,7 @@ class Simulation:
         nz = self._noise[k] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
         hand = p.hand_torque
+        force = _ZERO if hand is NO_HAND else (hand[0] / p.grip_arm, hand[1] / p.grip_arm)
         r = self._render
         self.values = {
             "time": k * self.timing.control_period,
@@ -151,11 +152,11 @@ class Simulation:
             "voltage_limited": a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
             + a3.voltage_limited,
             "pilot_torque": hand,
-            "grip_force": (hand[0] / p.grip_arm, hand[1] / p.grip_arm),
+            "grip_force": force,
             "local_torque": r.applied if r is not None else _ZERO,
             "feel_command": r.command if r is not None else _ZERO,
             "passivity_energy": r.observed if r is not None else _ZERO,
-            "overridden": tuple(r.overridden) if r is not None else _NO_OVERRIDE,
+            "overridden": r.overridden if r is not None else _NO_OVERRIDE,
         }
 
     # --- construction --------------------------------------------------------------------

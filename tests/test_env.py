@@ -68,7 +68,7 @@ def test_every_scenario_balances_its_energy(make_env, name):
     plant = env.unwrapped.plant
     model = plant.model
     dofs = [model.joint(a).dofadr[0] for a in traj.axes]
-    b = model.dof_damping[dofs]
+    b = np.array(plant.mechanism_damping)[[("pitch", "roll").index(a) for a in traj.axes]]
     rate = traj["rate"]
     # trapezoid over each period: the torque is held, the rate moves
     rate_next = np.vstack([rate[1:], [list(plant.rates[i] for i in
