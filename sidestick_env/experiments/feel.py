@@ -342,16 +342,21 @@ def run(drive: Drive | None = None, maps: bool = True,
     compensated = dataclasses.replace(drive or Drive(), ripple_compensation=True)
     for name in ("feel_sweep", "feel_sweep_roll"):
         episode(f"{name} (ripple compensated)", SCENARIOS[name], drv=compensated)
+    def with_pc(sc: Scenario) -> Scenario:
+        return dataclasses.replace(sc, local_loop=dataclasses.replace(sc.local_loop,
+                                                                      passivity_controller=True))
+
+    episode("feel_sweep (ripple compensated, passivity controller)",
+            with_pc(SCENARIOS["feel_sweep"]), drv=compensated)
     for name in ("release", "release_roll"):
-        sc = SCENARIOS[name]
-        episode(f"{name} (passivity controller)", dataclasses.replace(
-            sc, local_loop=dataclasses.replace(sc.local_loop, passivity_controller=True)))
+        episode(f"{name} (passivity controller)", with_pc(SCENARIOS[name]))
     # the same law without a local loop: the policy renders it through the t_d path
     slow = dataclasses.replace(SCENARIOS["release"], local_loop=None)
     episode("release (50 ms path)", slow, controllers.make("feel"))
     out: dict[str, Any] = {"static": {}, "release": {}, "energy": {}}
     for key in ("feel_sweep", "feel_sweep_roll", "feel_sweep (ripple compensated)",
-                "feel_sweep_roll (ripple compensated)"):
+                "feel_sweep_roll (ripple compensated)",
+                "feel_sweep (ripple compensated, passivity controller)"):
         out["static"][key] = static_feel(runs[key])
     for key in ("release", "release_roll", "release (passivity controller)",
                 "release_roll (passivity controller)"):
