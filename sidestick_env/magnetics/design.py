@@ -17,26 +17,35 @@ from pathlib import Path
 from typing import Any
 
 from .. import jsonfile
+from ..params import _f, describe
 
 DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
 class Materials:
-    """Material figures (SI). Remanence and temperature limits from the paper, the rest assumed."""
+    """Material figures (SI; temperatures in degC). Remanence and temperature limits from the
+    paper, the rest assumed (typical published figures for the materials named)."""
 
-    remanence: float = 1.16               # T, SmCo at 20 degC (the paper prints "116")
-    remanence_tempco: float = -3.5e-4     # 1/K, SmCo 2:17 (assumed)
-    magnet_density: float = 8400.0        # kg/m^3 (assumed)
-    magnet_max_temperature: float = 165.0  # degC, demagnetisation (paper)
-    yoke_density: float = 8120.0          # kg/m^3, FeCo (assumed)
-    copper_resistivity: float = 1.72e-8   # ohm m at 20 degC
-    copper_tempco: float = 0.00393        # 1/K
-    copper_density: float = 8960.0        # kg/m^3
-    copper_specific_heat: float = 385.0   # J/(kg K)
-    epoxy_density: float = 1200.0         # kg/m^3 (assumed)
-    epoxy_specific_heat: float = 1100.0   # J/(kg K) (assumed)
-    winding_max_temperature: float = 140.0  # degC, epoxy class (paper)
+    remanence: float = _f(1.16, "T", "paper", "SmCo at 20 degC (the paper prints '116')")
+    remanence_tempco: float = _f(-3.5e-4, "1/K", "assumed",
+                                 "SmCo 2:17, reversible tempco of Br (typically -0.03 to "
+                                 "-0.035 %/K)")
+    magnet_relative_permeability: float = _f(1.05, "", "assumed",
+                                             "SmCo 2:17 recoil permeability (typically "
+                                             "1.03-1.10), used by the FEM model")
+    magnet_density: float = _f(8400.0, "kg/m^3", "assumed", "SmCo 2:17")
+    magnet_specific_heat: float = _f(370.0, "J/(kg K)", "assumed", "SmCo 2:17")
+    magnet_max_temperature: float = _f(165.0, "degC", "paper", "demagnetisation")
+    yoke_density: float = _f(8120.0, "kg/m^3", "assumed", "49Co-49Fe-2V (FeCo)")
+    yoke_specific_heat: float = _f(420.0, "J/(kg K)", "assumed", "49Co-49Fe-2V (FeCo)")
+    copper_resistivity: float = _f(1.72e-8, "ohm m", "assumed", "annealed copper at 20 degC")
+    copper_tempco: float = _f(0.00393, "1/K", "design", "DESIGN 7a: 0.393 %/K")
+    copper_density: float = _f(8960.0, "kg/m^3", "assumed", "copper")
+    copper_specific_heat: float = _f(385.0, "J/(kg K)", "assumed", "copper")
+    epoxy_density: float = _f(1200.0, "kg/m^3", "assumed", "unfilled epoxy potting")
+    epoxy_specific_heat: float = _f(1100.0, "J/(kg K)", "assumed", "unfilled epoxy potting")
+    winding_max_temperature: float = _f(140.0, "degC", "paper", "epoxy class of the coils")
 
     def violations(self) -> list[str]:
         """Every figure that is not a finite number of the right sign, by name."""
@@ -48,12 +57,70 @@ class Materials:
                     and (signed or v > 0)):
                 out.append(f"materials.{f.name} = {v!r} must be a finite "
                            f"{'number' if signed else 'positive number'}")
+        if not out and self.magnet_relative_permeability < 1.0:
+            out.append(f"materials.magnet_relative_permeability = "
+                       f"{self.magnet_relative_permeability!r} must be >= 1")
         return out
+
+    def rows(self) -> list[dict]:
+        return describe(self, "materials.")
+
+
+@dataclass(frozen=True)
+class Carrier:
+    """The rotor's carrier, which holds the two magnet arcs (all figures assumed: no published
+    design behind them). An end plate, an annular sector over the rotor arc from the inner yoke's
+    bore to r_f, joins the arcs beyond the end turns on one side (``plate_clearance`` from them);
+    ``arms`` radial bars in the plate's plane, at the middles of ``arms`` equal parts of the
+    rotor arc (+-alpha_r/4 for two), carry it from ``hub_radius`` to the bore. The hub itself belongs to the
+    gimbal shaft and is not counted."""
+
+    density: float = _f(2810.0, "kg/m^3", "assumed", "aluminium 7075-T6")
+    specific_heat: float = _f(960.0, "J/(kg K)", "assumed", "aluminium 7075-T6")
+    plate_thickness: float = _f(0.003, "m", "assumed", "axial thickness of the end plate")
+    plate_clearance: float = _f(0.0005, "m", "assumed",
+                                "axial gap between the end turns and the plate")
+    arms: int = _f(2, "", "assumed", "radial arms from the hub to the arc")
+    arm_width: float = _f(0.010, "m", "assumed", "tangential width of an arm")
+    arm_thickness: float = _f(0.006, "m", "assumed", "axial thickness of an arm")
+    hub_radius: float = _f(0.010, "m", "assumed", "where the arms start (the gimbal shaft)")
+
+    def violations(self) -> list[str]:
+        out = []
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "arms":
+                if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 12):
+                    out.append(f"carrier.arms = {v!r} must be a whole number from 1 to 12")
+            elif not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                      and math.isfinite(v) and v >= 0):
+                out.append(f"carrier.{f.name} = {v!r} must be a finite number >= 0")
+        return out
+
+    def rows(self) -> list[dict]:
+        return describe(self, "carrier.")
+
+
+# End-turn layers of the three coils of a group, as multiples of end_layer_offset at the
+# (+z, -z) ends, by coil position in the group (bands 0/3: phase A, 1/4: C, 2/5: B): the middle
+# coil stays on the winding cylinder, the first and last swap the inner and outer layers between
+# the two ends, so phases A and B are alike (equal resistance, mirror-symmetric torque).
+END_LAYERS = ((-1, 1), (0, 0), (1, -1))
+SEGMENTS_PER_POLE = (2, 4, 6, 8, 10, 12, 16)  # even: segment edges on the pole's centre line
 
 
 @dataclass(frozen=True)
 class ActuatorDesign:
-    """Geometry, winding and materials of one actuator (SI units)."""
+    """Geometry, winding and materials of one actuator (SI units).
+
+    End turns (as built): each coil side runs straight ``end_extension`` beyond the magnets'
+    ends, then its bundle (the winding's cross-section, band width x winding thickness) turns
+    radially onto its layer (:data:`END_LAYERS`: offsets of 0 or +-``end_layer_offset``, so that
+    the three mutually crossing coils of a group pass each other), the run occupying one winding
+    thickness axially, and closes in a half-circle arch on that layer's cylinder whose filaments
+    nest (concentric, radii from tau/2 - w/2 to tau/2 + w/2 of angle, tau the pole pitch, w the
+    band width). The carrier's end plate lies beyond the end turns on one side.
+    """
 
     box_length: float = 0.175          # m, L_box (paper Table 1)
     box_height: float = 0.150          # m, H_box
@@ -66,13 +133,16 @@ class ActuatorDesign:
     yoke_thickness: float = 0.002      # m, FeCo back yoke of each arc
     pole_pitch: float = 7.5 * DEG      # rad, one pole of the virtual full machine
     poles: int = 6                     # poles on the rotor arc: alpha_r = poles * pole_pitch
-    segments_per_pole: int = 4         # Halbach segments per pole
-    active_length: float = 0.036       # m, axial (36 mm meets the 60 mm depth)
+    segments_per_pole: int = 4         # Halbach segments per pole (SEGMENTS_PER_POLE)
+    active_length: float = 0.036       # m, axial (length of the magnets)
+    end_extension: float = 0.001       # m, straight coil sides beyond the magnets (assumed)
+    end_layer_offset: float = 0.006    # m, radial offset of the crossing end-turn layers
     turns_per_phase: int = 200
     wire_area: float = 0.39e-6         # m^2, copper cross-section of one conductor
     max_fill_factor: float = 0.55      # copper / winding cross-section (assumed)
     rated_current_density: float = 7.5e6  # A/m^2 peak, 5-minute rating (assumed)
     materials: Materials = field(default_factory=Materials)
+    carrier: Carrier = field(default_factory=Carrier)
 
     def __post_init__(self) -> None:
         problems = self.violations()
@@ -116,6 +186,11 @@ class ActuatorDesign:
                 self.winding_radius + self.winding_thickness / 2)
 
     @property
+    def bore_radius(self) -> float:
+        """Inner radius of the inner yoke, m."""
+        return self.inner_magnet_radii[0] - self.yoke_thickness
+
+    @property
     def outer_radius(self) -> float:
         """r_f, the outer radius of the outer yoke, m."""
         return self.outer_magnet_radii[1] + self.yoke_thickness
@@ -136,36 +211,78 @@ class ActuatorDesign:
         band_area = self.band_width * (r2 ** 2 - r1 ** 2) / 2
         return self.conductors_per_band * self.wire_area / band_area
 
+    # --- end turns -----------------------------------------------------------------------
     @property
-    def end_turn_overhang(self) -> float:
-        """Axial overhang of one end winding: a half circle over one pole pitch, m."""
-        return self.winding_radius * self.pole_pitch / 2
+    def end_run_z(self) -> float:
+        """Axial position (from mid-length) of the radial runs onto the layers, where the
+        arches start, m: magnets' end + extension + half a winding thickness."""
+        return self.active_length / 2 + self.end_extension + self.winding_thickness / 2
+
+    def layer_offsets(self) -> tuple[tuple[float, float], ...]:
+        """Radial offsets (m) of the (+z, -z) end turns by coil position (:data:`END_LAYERS`)."""
+        return tuple((a * self.end_layer_offset, b * self.end_layer_offset)
+                     for a, b in END_LAYERS)
+
+    def arch_height(self, offset: float) -> float:
+        """Axial height above :attr:`end_run_z` of the outermost filament of an arch on the
+        layer at radial ``offset`` (m): its radius times (tau/2 + w/2), m."""
+        return (self.winding_radius + offset) * (self.pole_pitch / 2 + self.band_width / 2)
+
+    @property
+    def end_region_length(self) -> float:
+        """Axial length from the magnets' end to the farthest end-turn filament, m."""
+        return (self.end_run_z - self.active_length / 2
+                + self.arch_height(self.end_layer_offset))
 
     @property
     def depth(self) -> float:
-        """Axial size: active length plus both end windings, m."""
-        return self.active_length + 2 * self.end_turn_overhang
+        """Axial size: active length, both end-turn regions, and the carrier's end plate with
+        its clearance on one side, m."""
+        c = self.carrier
+        return (self.active_length + 2 * self.end_region_length + c.plate_clearance
+                + c.plate_thickness)
 
     @property
     def chord(self) -> float:
         """Chord of the stator arc at r_f (its footprint along L_box), m (paper eq. 3)."""
         return 2 * self.outer_radius * math.sin(self.stator_arc / 2)
 
+    def coil_turn_length(self, position: int) -> float:
+        """Mean length of one turn of a coil at ``position`` (0, 1, 2) in its group, m: two
+        straight sides to the radial runs, the runs, and the two arches of the mean filament
+        (half circles of tau/2 on their layers)."""
+        straight = 2 * (2 * self.end_run_z)
+        ends = sum(2 * abs(o) + math.pi * (self.winding_radius + o) * self.pole_pitch / 2
+                   for o in self.layer_offsets()[position])
+        return straight + ends
+
+    @property
+    def phase_turn_lengths(self) -> tuple[float, float, float]:
+        """Mean turn length of phases A, B, C, m (A: first coil of each group, C: middle, B:
+        last; see :data:`END_LAYERS`)."""
+        return (self.coil_turn_length(0), self.coil_turn_length(2), self.coil_turn_length(1))
+
     @property
     def turn_length(self) -> float:
-        """Mean length of one turn: two active sides and two half-circle end windings, m."""
-        return 2 * self.active_length + 2 * math.pi * self.end_turn_overhang
+        """Mean turn length over the three phases, m."""
+        return sum(self.phase_turn_lengths) / 3
 
     @property
     def rated_current(self) -> float:
         """Peak phase current at the rated current density, A."""
         return self.rated_current_density * self.wire_area
 
-    def phase_resistance(self, temperature: float = 20.0) -> float:
-        """Phase resistance at the given winding temperature (degC), ohm."""
+    def phase_resistances(self, temperature: float = 20.0) -> tuple[float, float, float]:
+        """Resistance of phases A, B, C at the winding temperature (degC), ohm."""
         m = self.materials
-        r20 = m.copper_resistivity * self.turns_per_phase * self.turn_length / self.wire_area
-        return r20 * (1 + m.copper_tempco * (temperature - 20.0))
+        k = (m.copper_resistivity * self.turns_per_phase / self.wire_area
+             * (1 + m.copper_tempco * (temperature - 20.0)))
+        return tuple(k * t for t in self.phase_turn_lengths)
+
+    def phase_resistance(self, temperature: float = 20.0) -> float:
+        """Mean phase resistance at the winding temperature (degC), ohm: with balanced currents
+        the Joule losses are (3/2) R i^2 with this R (i peak)."""
+        return sum(self.phase_resistances(temperature)) / 3
 
     # --- masses --------------------------------------------------------------------------
     def _arc_volume(self, r1: float, r2: float, arc: float) -> float:
@@ -173,27 +290,21 @@ class ActuatorDesign:
 
     @property
     def masses(self) -> dict[str, float]:
-        """Mass by part, kg (magnets, yokes, copper, epoxy; structure not included)."""
+        """Mass by part, kg: the rotor's (magnets, yokes, carrier, from :mod:`.rotor`) and the
+        winding's (copper of every turn, end turns included; the epoxy filling the bundles at
+        the same fill factor). Housing and bearings are not included."""
+        from .rotor import rotor_parts
+
         m = self.materials
-        ia, ib = self.inner_magnet_radii
-        oa, ob = self.outer_magnet_radii
-        w1, w2 = self.winding_radii
-        copper = 3 * self.turns_per_phase * self.turn_length * self.wire_area * m.copper_density
-        winding_volume = self._arc_volume(w1, w2, self.stator_arc)
-        epoxy = winding_volume * (1 - self.fill_factor) * m.epoxy_density
-        return {
-            "magnets": (self._arc_volume(ia, ib, self.rotor_arc)
-                        + self._arc_volume(oa, ob, self.rotor_arc)) * m.magnet_density,
-            "yokes": (self._arc_volume(ia - self.yoke_thickness, ia, self.rotor_arc)
-                      + self._arc_volume(ob, ob + self.yoke_thickness, self.rotor_arc))
-            * m.yoke_density,
-            "copper": copper,
-            "epoxy": epoxy,
-        }
+        copper_volume = self.turns_per_phase * self.wire_area * sum(self.phase_turn_lengths)
+        out = {name: part.mass for name, part in rotor_parts(self).items()}
+        out["copper"] = copper_volume * m.copper_density
+        out["epoxy"] = copper_volume * (1 / self.fill_factor - 1) * m.epoxy_density
+        return out
 
     @property
     def mass(self) -> float:
-        """Active mass, kg."""
+        """Active mass (rotor and winding), kg."""
         return sum(self.masses.values())
 
     @property
@@ -203,33 +314,41 @@ class ActuatorDesign:
         return masses["copper"] * m.copper_specific_heat + masses["epoxy"] * m.epoxy_specific_heat
 
     @property
+    def rotor(self):
+        """Mass properties of the moving parts (magnet arcs, yokes, carrier) in the actuator
+        frame (z along the axis, x through the middle of the rotor arc):
+        :class:`~.rotor.MassProperties`, SI."""
+        from .rotor import rotor_mass_properties
+
+        return rotor_mass_properties(self)
+
+    @property
     def rotor_inertia(self) -> float:
-        """Inertia of the rotor (magnet arcs and yokes) about the actuator axis, kg m^2."""
-        m = self.materials
-        ia, ib = self.inner_magnet_radii
-        oa, ob = self.outer_magnet_radii
-        y = self.yoke_thickness
-
-        def arc_j(r1: float, r2: float, rho: float) -> float:
-            return rho * self.rotor_arc * self.active_length * (r2 ** 4 - r1 ** 4) / 4
-
-        return (arc_j(ia, ib, m.magnet_density) + arc_j(oa, ob, m.magnet_density)
-                + arc_j(ia - y, ia, m.yoke_density) + arc_j(ob, ob + y, m.yoke_density))
+        """Inertia of the moving parts about the actuator axis, kg m^2."""
+        return self.rotor.axial_inertia
 
     # --- constraints ---------------------------------------------------------------------
     def geometry_limits(self) -> dict[str, tuple[float, float]]:
         """The continuous geometric constraints as ``name -> (value, limit)``, each meaning
         ``value <= limit`` in m (what an optimiser keeps feasible; :meth:`violations` checks
         the same quantities and the discrete ones)."""
-        ia, _ = self.inner_magnet_radii
+        o = self.end_layer_offset
+        half = self.winding_thickness / 2
         return {
             "box: r_f <= H_box (eq. 3)": (self.outer_radius, self.box_height),
             "box: stator chord 2 r_f sin(alpha_s/2) <= L_box (eq. 3)": (self.chord,
                                                                          self.box_length),
-            "box: active length + end windings <= P_box": (self.depth, self.box_depth),
+            "box: depth (active length, end turns, carrier plate) <= P_box": (self.depth,
+                                                                              self.box_depth),
             "winding: fill factor <= max_fill_factor": (self.fill_factor, self.max_fill_factor),
             "20 % of winding_radius < inner yoke bore radius": (0.2 * self.winding_radius,
-                                                                ia - self.yoke_thickness),
+                                                                self.bore_radius),
+            "end turns: winding thickness <= layer offset (crossing bundles clear)": (
+                self.winding_thickness, o),
+            "end turns: outer layer within r_f": (self.winding_radius + o + half,
+                                                  self.outer_radius),
+            "end turns: inner layer outside the yoke bore": (self.bore_radius,
+                                                             self.winding_radius - o - half),
         }
 
     def replace_unchecked(self, **changes: Any) -> "ActuatorDesign":
@@ -262,14 +381,20 @@ class ActuatorDesign:
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0,
                  f"{name} = {v!r} must be a finite positive number")
-        for name in ("gap", "yoke_thickness"):
+        for name in ("gap", "yoke_thickness", "end_extension", "end_layer_offset"):
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0,
-                 f"{name} = {v!r} m must be >= 0 (a negative gap or yoke is not a geometry)")
-        for name in ("poles", "segments_per_pole", "turns_per_phase"):
+                 f"{name} = {v!r} m must be >= 0 (a negative length is not a geometry)")
+        for name in ("poles", "turns_per_phase"):
             v = getattr(self, name)
             need(isinstance(v, int) and not isinstance(v, bool) and v >= 1,
                  f"{name} = {v!r} must be a whole number >= 1")
+        need(self.segments_per_pole in SEGMENTS_PER_POLE
+             and not isinstance(self.segments_per_pole, bool),
+             f"segments_per_pole = {self.segments_per_pole!r} must be one of "
+             f"{', '.join(map(str, SEGMENTS_PER_POLE))} (even: the FEM model's symmetry lines "
+             f"fall on segment edges)")
+        out += self.carrier.violations()
         out += self.materials.violations()
         if out:
             return out  # the derived checks below need sane numbers
@@ -295,11 +420,23 @@ class ActuatorDesign:
              f"box: stator arc chord 2 r_f sin(alpha_s/2) = {self.chord * 1e3:.1f} mm must be "
              f"<= L_box = {self.box_length * 1e3:.1f} mm (arc too wide for the box, paper eq. 3)")
         need(self.depth <= self.box_depth,
-             f"box: active length + end windings = {self.depth * 1e3:.1f} mm must be <= "
-             f"P_box = {self.box_depth * 1e3:.1f} mm")
+             f"box: depth = active length + 2 x end-turn region ({self.end_region_length * 1e3:.1f}"
+             f" mm: extension, radial run, arch) + carrier plate and clearance = "
+             f"{self.depth * 1e3:.1f} mm must be <= P_box = {self.box_depth * 1e3:.1f} mm")
         need(self.fill_factor <= self.max_fill_factor,
              f"winding: fill factor {self.fill_factor:.3f} must be <= max_fill_factor = "
              f"{self.max_fill_factor:.3f} (too many turns or too thick a wire for the band)")
+        need(self.end_layer_offset >= self.winding_thickness * (1 - 1e-9),
+             f"end_layer_offset = {self.end_layer_offset * 1e3:.3g} mm must be >= "
+             f"winding_thickness = {self.winding_thickness * 1e3:.3g} mm (the three crossing "
+             f"end-turn bundles, each the winding's cross-section, must clear each other)")
+        need(self.winding_radius + self.end_layer_offset + self.winding_thickness / 2
+             <= self.outer_radius * (1 + 1e-9)
+             and self.winding_radius - self.end_layer_offset - self.winding_thickness / 2
+             >= self.bore_radius * (1 - 1e-9),
+             f"end turns: the layers at +-end_layer_offset = {self.end_layer_offset * 1e3:.3g} "
+             f"mm must stay within the rotor's radial span {self.bore_radius * 1e3:.1f} to "
+             f"{self.outer_radius * 1e3:.1f} mm (where the carrier plate covers them)")
         return out
 
     # --- files ---------------------------------------------------------------------------
@@ -315,19 +452,21 @@ class ActuatorDesign:
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"design: unknown field(s) {sorted(unknown)}; known: {sorted(known)}")
-        mats = data.pop("materials", {})
-        mknown = {f.name for f in dataclasses.fields(Materials)}
-        if not isinstance(mats, dict) or set(mats) - mknown:
-            raise ValueError(f"design: materials must be an object with fields from {sorted(mknown)}")
-        for k in ("poles", "segments_per_pole", "turns_per_phase"):
-            if k in data and isinstance(data[k], float) and data[k].is_integer():
-                data[k] = int(data[k])
-        return cls(**data, materials=Materials(**mats))
+        parts = {}
+        for key, kind in (("materials", Materials), ("carrier", Carrier)):
+            given = data.pop(key, {})
+            known_k = {f.name for f in dataclasses.fields(kind)}
+            if not isinstance(given, dict) or set(given) - known_k:
+                raise ValueError(f"design: {key} must be an object with fields from "
+                                 f"{sorted(known_k)}")
+            parts[key] = kind(**_whole(given, ("arms",)))
+        data = _whole(data, ("poles", "segments_per_pole", "turns_per_phase"))
+        return cls(**data, **parts)
 
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         payload = {"_format": "sidestick-actuator-design/1",
-                   "_units": "SI: m, rad, A, A/m^2, T, kg/m^3, ohm m, degC", **self.to_dict()}
+                   "_units": "SI: m, rad, A, A/m^2, T, kg/m^3, ohm m, J/(kg K), degC", **self.to_dict()}
         path.write_text(json.dumps(payload, indent=2) + "\n")
         return path
 
@@ -339,3 +478,9 @@ class ActuatorDesign:
             return cls.from_dict(data)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"design file {path}: {exc}") from None
+
+
+def _whole(data: dict[str, Any], names: tuple[str, ...]) -> dict[str, Any]:
+    """``data`` with the whole-number fields ``names`` as int when JSON gave them as 2.0."""
+    return {k: int(v) if k in names and isinstance(v, float) and v.is_integer() else v
+            for k, v in data.items()}

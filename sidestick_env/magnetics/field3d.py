@@ -9,21 +9,25 @@ polarisation ``sin(p psi_c)`` of :mod:`.closed_form`; the non-entire arc's ends 
 ends are simply where the magnets stop.
 
 Rotor field, once. Fields add and a segment's field turns with it, so the rotor field comes
-from one segment per arc and per polarisation direction (radial, tangential) computed on a polar
-grid (Gauss nodes in r and z, uniform in psi with a step dividing the segment width); every
-segment, and every rotor angle, is then a shift along psi.
+from one segment per arc and per polarisation direction (radial, tangential), computed for
+psi >= 0 at the (r, z) nodes the torque needs and mirrored (a radially polarised segment's B_r and
+B_z are even in psi, a tangential one's odd), on a uniform psi grid whose step divides the segment
+width; every segment, and every rotor angle, is then a shift along psi.
 
-Torque (paper eq. 4-5). The winding is ironless and lies on the cylinder, so only the axial
-current density meets a tangential force: ``T = -integral r J_z B_r dV`` on the rotor (the
-reaction). Each 60-degree band carries ``N_b i / A_b``: its straight part over the active
-length, and its end windings, half circles of diameter one pole pitch on the winding cylinder
-whose conductors bend toward the coil's other band (their axial component sees the fringe field
-beyond the magnet ends). Both axial halves are alike (B_r is even in z). Band integrals over psi
-come from the antiderivative of a cubic spline of the radially weighted field.
+Torque (paper eq. 4-5). Only a current crossing the field sideways turns the rotor:
+``T = -integral r (J_z B_r - J_r B_z) dV`` on the rotor (the reaction), J_phi giving none. Each
+60-degree band carries ``N_b i / A_b`` along the path of :class:`~.design.ActuatorDesign`'s end
+turns: its straight part over the active length and the extension beyond the magnets (J_z B_r),
+the radial run onto its end-turn layer (J_r B_z), and the arch on that layer, whose filaments nest
+around the coil's centre and whose axial current meets the fringe field beyond the magnets. The
+two ends are alike in form (B_r even in z, B_z odd) but carry their own layers. Straight parts and
+runs are integrated over psi exactly (the antiderivative of a cubic spline of the weighted field);
+arches by Gauss nodes across the band, since how far each filament bends depends on where it is.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -40,29 +44,40 @@ ARCS = ("inner", "outer")
 
 @dataclass(frozen=True)
 class Quadrature:
-    """Resolution of the 3D torque integral (for the reference design the defaults agree with
-    doubled resolutions to ~1e-5 of the phase torques)."""
+    """Resolution of the 3D torque integral (see the test and ``bench_magnetics.py --checks``
+    for how the reference design's Kt moves with it)."""
 
-    n_radial: int = 6          # Gauss-Legendre nodes across the winding thickness
-    n_axial: int = 10          # Gauss-Legendre nodes over half the active length
-    n_end: int = 8             # Gauss-Legendre nodes along a quarter of the end-winding arc
+    n_radial: int = 6          # Gauss-Legendre nodes across the winding (straight parts)
+    n_axial: int = 10          # ... over half the active length
+    n_extension: int = 2       # ... over the straight part beyond the magnets
+    n_end_radial: int = 3      # ... across the winding in the end region (runs and arches)
+    n_run: int = 3             # ... along each radial run onto a layer
+    n_end: int = 6             # ... along a quarter of an arch
+    n_across: int = 3          # ... across the band in an arch
     psi_per_segment: int = 10  # field samples per magnet segment along psi (even)
-    end_windings: bool = True  # include the end windings' axial current in the fringe field
+    end_windings: bool = True  # include the runs and arches (else: straight parts only)
 
     def __post_init__(self) -> None:
-        for name in ("n_radial", "n_axial", "n_end", "psi_per_segment"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ValueError(f"quadrature: {name} = {v!r} must be a whole number >= 1")
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name != "end_windings" and (not isinstance(v, int) or v < 1):
+                raise ValueError(f"quadrature: {f.name} = {v!r} must be a whole number >= 1")
         if self.psi_per_segment % 2:
             raise ValueError(f"quadrature: psi_per_segment = {self.psi_per_segment} must be even "
                              f"(segment centres must fall on the psi grid)")
 
     def describe(self) -> str:
-        ends = "with" if self.end_windings else "without"
-        return (f"{self.n_radial} radial x ({self.n_axial} axial + {self.n_end} end-winding) "
-                f"Gauss nodes, {self.psi_per_segment} psi samples per segment, {ends} end "
-                f"windings")
+        ends = (f"end turns as built ({self.n_end_radial} radial x {self.n_run} per run, "
+                f"{self.n_end} x {self.n_across} per arch quarter)" if self.end_windings
+                else "straight parts only")
+        return (f"{self.n_radial} radial x ({self.n_axial} axial + {self.n_extension} "
+                f"extension) Gauss nodes, {self.psi_per_segment} psi samples per segment, {ends}")
+
+    def finer(self, factor: int = 2) -> "Quadrature":
+        """Every resolution times ``factor`` (for convergence checks)."""
+        return dataclasses.replace(self, **{f.name: getattr(self, f.name) * factor
+                                            for f in dataclasses.fields(self)
+                                            if f.name != "end_windings"})
 
 
 # --- magnets ---------------------------------------------------------------------------------
@@ -148,61 +163,129 @@ def airgap_field(design: ActuatorDesign, psi: np.ndarray, r: float | None = None
 
 # --- the rotor field on the winding's integration grid ----------------------------------------
 def _gauss(a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [a, b] (weights negative when b < a: a signed
+    integral)."""
     x, w = np.polynomial.legendre.leggauss(n)
     return (a + b) / 2 + (b - a) / 2 * x, (b - a) / 2 * w
 
 
-@dataclass(frozen=True)
-class RotorField:
-    """Radially weighted rotor field ``P(psi) = sum_i w_i r_i^2 B_r(r_i, psi, z)`` (T m^3/m) at
-    the axial nodes of the active half (``active``) and of the end windings (``end``), on the
-    uniform rotor-frame grid ``psi`` (rad)."""
-
-    psi: np.ndarray
-    active: np.ndarray        # (n_axial, n_psi), one row per axial node
-    active_weights: np.ndarray  # (n_axial,), m
-    end: np.ndarray           # (n_end, n_psi)
-    end_weights: np.ndarray   # (n_end,), m (the axial component of the arc element)
-    end_shift: np.ndarray     # (n_end,), rad: how far the conductors have bent toward the coil
-
-
-def rotor_field(design: ActuatorDesign, psi_max: float, quad: Quadrature = Quadrature(),
-                magnet_temperature: float = 20.0) -> RotorField:
-    """The rotor field for ``|psi| <= psi_max`` (rad) by superposing shifted single segments."""
+def rotor_field_at(design: ActuatorDesign, r: np.ndarray, z: np.ndarray, psi_max: float,
+                   quad: Quadrature = Quadrature(), magnet_temperature: float = 20.0
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """B_r and B_z (T) of the rotor at the node pairs (r_j, z_j) (m) on the uniform rotor-frame
+    grid psi (rad) with ``|psi| <= psi_max`` (at least), by superposing shifted single segments.
+    Returns ``psi`` (n_psi,), ``b_r`` and ``b_z`` (n_pairs, n_psi)."""
+    r = np.asarray(r, dtype=float).ravel()
+    z = np.asarray(z, dtype=float).ravel()
     h = segment_width(design) / quad.psi_per_segment
     centres = segment_centres(design)
     steps = np.rint(centres / h).astype(int)  # segment centres in grid steps (exact: even n)
     n_out = int(math.ceil(psi_max / h)) + 2
-    n_one = n_out + int(steps.max())          # one segment's field must reach every point
-    psi_one = np.arange(-n_one, n_one + 1) * h
-    r, wr = _gauss(*design.winding_radii, quad.n_radial)
-    half = design.active_length / 2
-    za, wa = _gauss(0.0, half, quad.n_axial)
-    s, ws = _gauss(0.0, math.pi / 2, quad.n_end)
-    he = design.end_turn_overhang
-    ze = half + he * np.sin(s)
-    z = np.concatenate([za, ze])
-    pts = np.stack(np.broadcast_arrays(r[:, None, None] * np.cos(psi_one)[None, :, None],
-                                       r[:, None, None] * np.sin(psi_one)[None, :, None],
-                                       z[None, None, :]), axis=-1)
+    n_one = n_out + int(np.abs(steps).max())  # one segment's field must reach every point
+    half = np.arange(n_one + 1) * h           # psi >= 0; mirrored below
+    pts = np.stack(np.broadcast_arrays(r[:, None] * np.cos(half), r[:, None] * np.sin(half),
+                                       z[:, None]), axis=-1)
     flat = pts.reshape(-1, 3)
+    phi = np.broadcast_to(half, pts.shape[:2])
     br = remanence(design, magnet_temperature)
     n_psi = 2 * n_out + 1
-    total = np.zeros((quad.n_radial, n_psi, z.size))
+    b_r = np.zeros((r.size, n_psi))
+    b_z = np.zeros((r.size, n_psi))
     for arc in ARCS:
         pol = polarisation(design, arc, centres)
-        for k in range(2):  # unit radial, then unit tangential polarisation, centred at psi = 0
+        for k, parity in ((0, 1.0), (1, -1.0)):  # unit radial (even), tangential (odd) polarisation
             unit = (1.0, 0.0) if k == 0 else (0.0, 1.0)
-            one = radial_component(_cuboid(design, arc, 0.0, unit, br, design.active_length)
-                                   .getB(flat).reshape(pts.shape), pts)
+            b = _cuboid(design, arc, 0.0, unit, br, design.active_length).getB(flat)
+            b = b.reshape(pts.shape)
+            one_r = b[..., 0] * np.cos(phi) + b[..., 1] * np.sin(phi)
+            full_r = np.concatenate([parity * one_r[:, :0:-1], one_r], axis=1)
+            full_z = np.concatenate([parity * b[:, :0:-1, 2], b[..., 2]], axis=1)
             for st, m in zip(steps, pol[:, k]):
                 lo = n_one - n_out - st
-                total += m * one[:, lo:lo + n_psi, :]
-    weighted = np.einsum("i,ijk->kj", wr * r ** 2, total)  # (n_z, n_psi)
-    return RotorField(psi=np.arange(-n_out, n_out + 1) * h,
-                      active=weighted[:quad.n_axial], active_weights=wa,
-                      end=weighted[quad.n_axial:], end_weights=ws * he * np.cos(s),
-                      end_shift=design.pole_pitch / 2 * (1 - np.cos(s)))
+                b_r += m * full_r[:, lo:lo + n_psi]
+                b_z += m * full_z[:, lo:lo + n_psi]
+    return np.arange(-n_out, n_out + 1) * h, b_r, b_z
+
+
+@dataclass(frozen=True)
+class RotorField:
+    """The rotor field weighted for the torque, on the uniform rotor-frame grid ``psi`` (rad):
+
+    * ``straight(psi) = sum w_z sum w_r r^2 B_r`` over both straight parts of a half (T m^3);
+    * ``runs[o](psi) = sum w_r r integral_r^{r+o} r' B_z dr'`` at the runs' height, for each
+      non-zero layer offset o (m);
+    * ``arches[o]``: for each node (s, rho) of a quarter arch on layer o, the profile
+      ``sum w_r r (r + o) B_r(r + o, psi, z_run + R_o rho sin s)``, with its weight
+      ``w_s w_rho R_o rho cos s`` (m) and how far along psi it sits from the band's centre toward
+      its coil's centre, ``tau/2 - rho cos s`` (rad), in ``arch_nodes[o]`` as (weight, lead)
+      pairs (the filament rho starts tau/2 - rho from the band's centre).
+    """
+
+    psi: np.ndarray
+    straight: np.ndarray
+    runs: dict[float, np.ndarray]
+    arches: dict[float, np.ndarray]          # (n_nodes, n_psi)
+    arch_nodes: dict[float, np.ndarray]      # (n_nodes, 2)
+
+
+def rotor_field(design: ActuatorDesign, psi_max: float, quad: Quadrature = Quadrature(),
+                magnet_temperature: float = 20.0) -> RotorField:
+    """The weighted rotor field for ``|psi| <= psi_max`` (rad) at every node of the winding's
+    path (see :class:`RotorField`)."""
+    d = design
+    r, wr = _gauss(*d.winding_radii, quad.n_radial)
+    half = d.active_length / 2
+    z_run = d.end_run_z
+    za, wa = _gauss(0.0, half, quad.n_axial)
+    zx, wx = _gauss(half, z_run, quad.n_extension)
+    zs, wz = np.concatenate([za, zx]), np.concatenate([wa, wx])
+    pairs_r, pairs_z, blocks = [np.repeat(r, zs.size)], [np.tile(zs, r.size)], {}
+    blocks["straight"] = (0, r.size * zs.size)
+
+    def add(name: str, rr: np.ndarray, zz: np.ndarray) -> None:
+        start = sum(len(x) for x in pairs_r)
+        pairs_r.append(rr.ravel())
+        pairs_z.append(np.broadcast_to(zz, rr.shape).ravel())
+        blocks[name] = (start, start + rr.size)
+
+    offsets = sorted({o for ends in d.layer_offsets() for o in ends})
+    re_, wre = _gauss(*d.winding_radii, quad.n_end_radial)
+    s, ws = _gauss(0.0, math.pi / 2, quad.n_end)
+    rho, wrho = _gauss(d.pole_pitch / 2 - d.band_width / 2, d.pole_pitch / 2 + d.band_width / 2,
+                       quad.n_across)
+    run_nodes, arch_z = {}, {}
+    if quad.end_windings:
+        for o in offsets:
+            if o != 0.0:
+                x, w = np.polynomial.legendre.leggauss(quad.n_run)
+                rr = re_[:, None] + o * (x[None, :] + 1) / 2   # (n_end_radial, n_run)
+                run_nodes[o] = (rr, o / 2 * w)
+                add(f"run {o}", rr, np.full(rr.shape, z_run))
+            ss, pp = np.meshgrid(s, rho, indexing="ij")        # (n_end, n_across)
+            zz = z_run + (d.winding_radius + o) * pp * np.sin(ss)
+            arch_z[o] = (ss.ravel(), pp.ravel(),
+                         (ws[:, None] * wrho[None, :]).ravel())
+            add(f"arch {o}", np.repeat((re_ + o)[:, None], zz.size, axis=1),
+                np.broadcast_to(zz.ravel(), (re_.size, zz.size)))
+    psi_max = psi_max + d.pole_pitch  # arches reach up to a pole pitch toward their coil
+    psi, b_r, b_z = rotor_field_at(d, np.concatenate(pairs_r), np.concatenate(pairs_z),
+                                   psi_max, quad, magnet_temperature)
+    lo, hi = blocks["straight"]
+    straight = np.einsum("i,j,ijk->k", wr * r ** 2, wz,
+                         b_r[lo:hi].reshape(r.size, zs.size, -1))
+    runs, arches, arch_nodes = {}, {}, {}
+    for o, (rr, w_run) in run_nodes.items():
+        lo, hi = blocks[f"run {o}"]
+        bz = b_z[lo:hi].reshape(rr.shape + (-1,))
+        runs[o] = np.einsum("i,ij,ijk->k", wre * re_, w_run[None, :] * rr, bz)
+    for o, (ss, pp, ww) in arch_z.items():
+        lo, hi = blocks[f"arch {o}"]
+        br_ = b_r[lo:hi].reshape(re_.size, ss.size, -1)
+        arches[o] = np.einsum("i,ijk->jk", wre * re_ * (re_ + o), br_)
+        arch_nodes[o] = np.stack([ww * (d.winding_radius + o) * pp * np.cos(ss),
+                                  d.pole_pitch / 2 - pp * np.cos(ss)], axis=1)
+    return RotorField(psi=psi, straight=straight, runs=runs, arches=arches,
+                      arch_nodes=arch_nodes)
 
 
 # --- torque --------------------------------------------------------------------------------
@@ -215,6 +298,12 @@ def coil_direction(design: ActuatorDesign) -> np.ndarray:
     return np.where(np.arange(n) % 6 < 3, 1.0, -1.0)
 
 
+def band_layers(design: ActuatorDesign) -> np.ndarray:
+    """Radial offsets (m) of the (+z, -z) end turns of every band's coil, shape (n_bands, 2)."""
+    n = 3 * design.stator_poles
+    return np.array(design.layer_offsets())[np.arange(n) % 3]
+
+
 def phase_torques(design: ActuatorDesign, theta: np.ndarray, quad: Quadrature = Quadrature(),
                   magnet_temperature: float = 20.0) -> np.ndarray:
     """Torque on the rotor per ampere in each phase, N m/A, shape (len(theta), 3), at rotor
@@ -225,21 +314,27 @@ def phase_torques(design: ActuatorDesign, theta: np.ndarray, quad: Quadrature = 
     psi_max = design.stator_arc / 2 + float(np.abs(theta).max()) + w
     field = rotor_field(design, psi_max, quad, magnet_temperature)
     direction = coil_direction(design)
-    lo = centres - w / 2
-    hi = centres + w / 2
+    layers = band_layers(design)
+    lo = centres[None, :] - w / 2 - theta[:, None]
+    hi = lo + w
 
-    def band_integrals(profile: np.ndarray, shift: float) -> np.ndarray:
+    def band_integral(profile: np.ndarray) -> np.ndarray:
         q = CubicSpline(field.psi, profile).antiderivative()
-        off = (direction * shift)[None, :] - theta[:, None]
-        return q(hi[None, :] + off) - q(lo[None, :] + off)  # (n_theta, n_bands)
+        return q(hi) - q(lo)  # (n_theta, n_bands)
 
-    acc = band_integrals(field.active_weights @ field.active, 0.0)
+    acc = 2.0 * band_integral(field.straight)  # both axial halves
     if quad.end_windings:
-        for row, wgt, shift in zip(field.end, field.end_weights, field.end_shift):
-            acc = acc + wgt * band_integrals(row, float(shift))
+        for o in field.arches:
+            ends = (layers == o).sum(axis=1)[None, :]  # how many of the band's two ends use o
+            if o in field.runs:
+                acc = acc - ends * band_integral(field.runs[o])
+            base = centres[None, :] - theta[:, None]
+            for profile, (weight, lead) in zip(field.arches[o], field.arch_nodes[o]):
+                at = base + direction[None, :] * lead
+                acc = acc + ends * weight * CubicSpline(field.psi, profile)(at)
     r1, r2 = design.winding_radii
     density = design.conductors_per_band / (w * (r2 ** 2 - r1 ** 2) / 2)  # per ampere, 1/m^2
-    per_band = -2.0 * density * sign[None, :] * acc  # both axial halves
+    per_band = -density * sign[None, :] * acc
     out = np.zeros((theta.size, 3))
     for k in range(3):
         out[:, k] = per_band[:, phase == k].sum(axis=1)
@@ -280,26 +375,37 @@ def polyline_torque(sources, vertices: np.ndarray, current: float, n_gauss: int 
 
 def coil_vertices(design: ActuatorDesign, band: int, r: float | None = None, offset: float = 0.0,
                   n_arc: int = 48, n_side: int = 12) -> np.ndarray:
-    """A closed filament of the coil through ``band`` (index) and its partner: straight sides
-    over the active length at radius r (m), ``offset`` (rad) from the band centre, and
-    half-circle end windings of diameter one pole pitch (``n_arc`` and ``n_side`` straight
-    pieces); current +z in the band's straight side when the band's sign is +."""
-    r = design.winding_radius if r is None else r
-    centres, _, sign = bands(design)
-    d = coil_direction(design)[band]
+    """A closed filament of the coil through ``band`` (index) and its partner, as built: straight
+    sides at radius r (m) to the runs' height, ``offset`` (rad) from the band's centre; radial
+    runs onto the coil's layer at each end; arches there, half circles around the coil's centre
+    in (psi, z) scaled by the layer's mean radius (``n_arc`` straight pieces each); ``n_side``
+    pieces per side. Current +z in the band's straight side when the band's sign is +."""
+    d = design
+    r = d.winding_radius if r is None else r
+    centres, _, sign = bands(d)
+    direction = coil_direction(d)[band]
+    top, bottom = band_layers(d)[band]
     start = centres[band] + offset
-    half = design.active_length / 2
-    he = design.end_turn_overhang
+    centre = centres[band] + direction * d.pole_pitch / 2
+    rho = abs(centre - start)
+    z_run = d.end_run_z
     s = np.linspace(0, math.pi, n_arc + 1)
-    phi_top = start + d * design.pole_pitch / 2 * (1 - np.cos(s))
-    z_top = half + he * np.sin(s)
-    side = np.linspace(half, -half, n_side + 1)[1:-1]  # a straight side, downward
-    phi = np.concatenate([phi_top, np.full(side.size, phi_top[-1]), phi_top[::-1],
-                          np.full(side.size, start), [start]])
-    z = np.concatenate([z_top, side, -z_top[::-1], -side, [half]])
+    side = np.linspace(-z_run, z_run, n_side + 1)
+
+    def arch(o: float, upward: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        height = (d.winding_radius + o) * rho * np.sin(s)
+        return (np.full(s.size, r + o), centre - direction * rho * np.cos(s),
+                z_run + height if upward else -z_run - height)
+
+    ra, pa, za = arch(top, True)                     # from this side to the partner, at +z
+    rb, pb, zb = arch(bottom, False)                 # and back at -z
+    rad = np.concatenate([np.full(side.size, r), ra, np.full(side.size, r), rb[::-1], [r]])
+    phi = np.concatenate([np.full(side.size, start), pa, np.full(side.size, pa[-1]), pb[::-1],
+                          [start]])
+    z = np.concatenate([side, za, side[::-1], zb[::-1], [-z_run]])
     if sign[band] < 0:  # current up the band's side means going around the other way
-        phi, z = phi[::-1], z[::-1]
-    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+        rad, phi, z = rad[::-1], phi[::-1], z[::-1]
+    return np.stack([rad * np.cos(phi), rad * np.sin(phi), z], axis=1)
 
 
 def filament_phase_torque(design: ActuatorDesign, phase: int, theta: float, n_r: int = 3,

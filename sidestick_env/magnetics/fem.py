@@ -1,0 +1,393 @@
+"""2D finite-element model of the actuator's section (scikit-fem): iron and permeability.
+
+What it solves. Magnetostatics in the plane of the section for the vector potential A_z (Wb/m)::
+
+    div(nu(|B|) grad A) = -curl M_r     (weakly: ∫ nu ∇A·∇v = ∫ nu (M_x ∂v/∂y - M_y ∂v/∂x))
+
+with ``B = curl(A z) = (∂A/∂y, -∂A/∂x)``, ``nu = 1 / (mu0 mu_r)`` and ``M_r`` the remanent
+polarisation (T) of the magnets: each Halbach segment an annular sector polarised uniformly along
+the ideal direction at its centre (:func:`.field3d.polarisation`), with the magnets' recoil
+permeability ``materials.magnet_relative_permeability``; the FeCo yokes with the non-linear curve
+of :class:`BHCurve` (Newton's method, with halving steps when the residual grows); the winding and
+the gaps are air (an ironless winding: the field is the magnets'). The rotor carries all the
+iron, so one solve in the rotor frame gives the field at every rotor angle.
+
+Mesh: a structured (r, psi) grid of P2 triangles whose lines fall on every radius where the
+material changes and on every segment edge (:class:`FemSettings`). Domain: the half section
+``psi >= 0`` (the field's antisymmetry: A is even in psi, so ``psi = 0`` is a natural boundary),
+to ``A = 0`` in the air a few pole pitches beyond the arc and ``air_margin`` inside and outside
+the rotor. The ``periodic`` variant is one quarter wave of a full ring (A even at psi = 0, zero at
+psi = tau/2), the closed form's geometry, for the mu_r = 1 check.
+
+Torque without differentiating A: ``B_r = (1/r) ∂A/∂psi``, so a band's
+``∫∫ r^2 B_r dr dpsi = ∫ r [A(r, psi_hi) - A(r, psi_lo)] dr``: the profile
+``Q(psi) = ∫ r A dr`` across the winding (Gauss nodes) is the antiderivative the band integrals of
+:mod:`.closed_form` and :mod:`.field3d` need, and the Lorentz torque of the winding follows as
+there. The 2D model has no axial ends; what it gives the 3D map is a per-angle ratio
+(:func:`correction`): Kt with iron and mu_r over Kt with everything as air, both 2D.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..params import _f, describe
+from .closed_form import bands, phase_currents, remanence
+from .design import DEG, ActuatorDesign
+from .torque_map import MAP_RANGE, TorqueMap
+
+MU0 = 4e-7 * math.pi
+
+
+@dataclass(frozen=True)
+class BHCurve:
+    """DC magnetisation curve of the FeCo (49Co-49Fe-2V) yokes, rotor unlaminated (paper §2.2).
+
+    Assumed: approximate typical figures of the published DC curves of annealed 49Co-49Fe-2V
+    (the Hiperco 50A / Vacoflux 50 class; saturation polarisation about 2.35 T), not a certified
+    datasheet: replace them with the supplier's curve. Between the points H(B) is monotone cubic
+    (PCHIP); beyond the last one the slope is mu0 (saturated)."""
+
+    field_strength: tuple[float, ...] = _f(
+        (0.0, 40.0, 80.0, 160.0, 400.0, 800.0, 1600.0, 4000.0, 8000.0, 16000.0, 40000.0,
+         80000.0), "A/m", "assumed", "H of the curve's points")
+    flux_density: tuple[float, ...] = _f(
+        (0.0, 0.8, 1.45, 1.8, 2.02, 2.12, 2.19, 2.25, 2.29, 2.32, 2.37, 2.45), "T", "assumed",
+        "B of the curve's points (49Co-49Fe-2V, typical)")
+    flux_limit: float = _f(2.1, "T", "assumed",
+                           "yoke saturation check: the knee, beyond which the differential "
+                           "mu_r falls below ~100")
+
+    def __post_init__(self) -> None:
+        h, b = np.asarray(self.field_strength), np.asarray(self.flux_density)
+        if h.shape != b.shape or h.size < 3 or h[0] != 0 or b[0] != 0:
+            raise ValueError("B-H curve: field_strength and flux_density must be equally long "
+                             "(>= 3 points) and start at (0, 0)")
+        if np.any(np.diff(h) <= 0) or np.any(np.diff(b) <= 0):
+            raise ValueError("B-H curve: H and B must both increase point to point")
+        if np.any(np.diff(b) / np.diff(h) < MU0 * (1 - 1e-9)):
+            raise ValueError("B-H curve: dB/dH must stay >= mu0 between points")
+        if not (math.isfinite(self.flux_limit) and self.flux_limit > 0):
+            raise ValueError(f"B-H curve: flux_limit = {self.flux_limit!r} T must be > 0")
+
+    def rows(self) -> list[dict]:
+        return describe(self, "yoke B-H.")
+
+    def reluctivity(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """nu = H/B (m/H) and d nu / d(B^2) at flux densities ``b`` (T)."""
+        from scipy.interpolate import PchipInterpolator
+
+        hb = PchipInterpolator(np.asarray(self.flux_density), np.asarray(self.field_strength))
+        b_last, h_last = self.flux_density[-1], self.field_strength[-1]
+        b = np.maximum(np.asarray(b, dtype=float), 1e-6)
+        inside = b <= b_last
+        h = np.where(inside, hb(np.minimum(b, b_last)), h_last + (b - b_last) / MU0)
+        dh = np.where(inside, hb.derivative()(np.minimum(b, b_last)), 1 / MU0)
+        nu = h / b
+        return nu, (dh * b - h) / (2 * b ** 3)
+
+
+@dataclass(frozen=True)
+class FemSettings:
+    """Mesh and solver of the FEM model (the recorded correction uses the defaults; tests use
+    :meth:`coarse`)."""
+
+    per_segment: int = _f(6, "", "design", "angular elements per magnet segment")
+    radial_step: float = _f(0.5e-3, "m", "design",
+                            "radial element size from the inner yoke's bore to r_f")
+    air_margin: float = _f(0.015, "m", "design", "air inside and outside the rotor to A = 0")
+    air_elements: int = _f(6, "", "design", "radial elements in each air margin (graded)")
+    outer_growth: float = _f(1.06, "", "design",
+                             "angular growth of the elements beyond the arc, per element")
+    newton_tolerance: float = _f(1e-9, "", "design", "relative residual to stop Newton")
+    newton_iterations: int = _f(40, "", "design", "Newton iterations at most")
+
+    def __post_init__(self) -> None:
+        for name in ("per_segment", "air_elements", "newton_iterations"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"fem settings: {name} = {v!r} must be a whole number >= 1")
+        for name in ("radial_step", "air_margin", "newton_tolerance"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"fem settings: {name} = {v!r} must be > 0")
+        if not 1.0 <= self.outer_growth <= 2.0:
+            raise ValueError(f"fem settings: outer_growth = {self.outer_growth!r} must be "
+                             f"from 1 to 2")
+
+    @classmethod
+    def coarse(cls) -> "FemSettings":
+        """A quick mesh for tests (about a quarter of the default's elements)."""
+        return cls(per_segment=3, radial_step=1.0e-3, air_elements=4, outer_growth=1.12)
+
+    def rows(self) -> list[dict]:
+        return describe(self, "fem.")
+
+
+# --- mesh ------------------------------------------------------------------------------------
+def _divide(a: float, b: float, step: float) -> np.ndarray:
+    """Points from a to b (both included) at about ``step``."""
+    n = max(1, int(math.ceil((b - a) / step - 1e-9)))
+    return np.linspace(a, b, n + 1)
+
+
+def radial_nodes(design: ActuatorDesign, s: FemSettings) -> np.ndarray:
+    """Mesh radii (m): every material boundary, ``radial_step`` between the bore and r_f,
+    graded air margins."""
+    d = design
+    edges = [d.bore_radius, *d.inner_magnet_radii, *d.winding_radii, *d.outer_magnet_radii,
+             d.outer_radius]
+    inside = np.concatenate([_divide(a, b, s.radial_step)[:-1] for a, b in zip(edges, edges[1:])]
+                            + [[edges[-1]]])
+    grade = (np.linspace(0.0, 1.0, s.air_elements + 1) ** 1.6) * s.air_margin
+    return np.unique(np.concatenate([edges[0] - grade[::-1], inside, edges[-1] + grade]))
+
+
+def angular_nodes(design: ActuatorDesign, s: FemSettings, periodic: bool) -> np.ndarray:
+    """Mesh angles psi >= 0 (rad): ``per_segment`` per segment over the arc (or the quarter
+    wave), then growing elements to the domain's end (:func:`domain_end`)."""
+    w = design.pole_pitch / design.segments_per_pole
+    if periodic:
+        return np.linspace(0.0, design.pole_pitch / 2,
+                           design.segments_per_pole // 2 * s.per_segment + 1)
+    arc = design.rotor_arc / 2
+    inner = np.linspace(0.0, arc, design.poles // 2 * design.segments_per_pole * s.per_segment
+                        + 1)
+    step, psi, out = w / s.per_segment, arc, []
+    end = domain_end(design)
+    while psi < end - 1e-12:
+        psi = min(psi + step, end)
+        out.append(psi)
+        step *= s.outer_growth
+    return np.concatenate([inner, out])
+
+
+def domain_end(design: ActuatorDesign) -> float:
+    """psi where A = 0 (rad): past every band at every map angle and >= 4 pole pitches past
+    the arc's end."""
+    d = design
+    return max(d.stator_arc / 2 + MAP_RANGE + d.band_width, d.rotor_arc / 2 + 4 * d.pole_pitch)
+
+
+# --- the model -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SectionField:
+    """The solved section: ``Q(psi) = ∫ r A dr`` across the winding (T m^3, on the grid
+    ``psi`` >= 0; even in psi), the yokes' peak flux density and how the solve went."""
+
+    design: ActuatorDesign
+    iron: bool
+    magnet_mu_r: float
+    periodic: bool
+    psi: np.ndarray
+    q: np.ndarray
+    yoke_peak: float                  # T, largest element-mean |B| in the yokes (0: no iron)
+    yoke_peak_at: tuple[float, float]  # (r m, psi rad) of that element
+    newton_iterations: int
+    dofs: int
+    elements: int
+    seconds: float
+    a_at: object = field(repr=False, default=None)  # callable: A (Wb/m) at (r, psi) arrays
+
+    def band_integrals(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """``∫∫ r^2 B_r dr dpsi`` (T m^3) over the winding's thickness and psi ``lo`` to ``hi``."""
+        from scipy.interpolate import CubicSpline
+
+        grid = np.concatenate([-self.psi[:0:-1], self.psi])
+        q = CubicSpline(grid, np.concatenate([self.q[:0:-1], self.q]))
+        end = self.psi[-1]
+
+        def qq(x: np.ndarray) -> np.ndarray:
+            return np.where(np.abs(x) < end, q(np.clip(x, -end, end)), 0.0)
+
+        return qq(hi) - qq(lo)
+
+    def phase_torques(self, theta: np.ndarray) -> np.ndarray:
+        """Torque on the rotor per ampere in each phase (N m/A, 2D: per the active length),
+        shape (len(theta), 3), as :func:`.closed_form.phase_torques`."""
+        if self.periodic:
+            raise ValueError("phase torques need the arc model (periodic=False)")
+        d = self.design
+        theta = np.atleast_1d(np.asarray(theta, dtype=float))[:, None]
+        centres, phase, sign = bands(d)
+        w = d.band_width
+        r1, r2 = d.winding_radii
+        density = d.conductors_per_band / (w * (r2 ** 2 - r1 ** 2) / 2)
+        per_band = (-d.active_length * density * sign[None, :]
+                    * self.band_integrals(centres - w / 2 - theta, centres + w / 2 - theta))
+        out = np.zeros((theta.size, 3))
+        for k in range(3):
+            out[:, k] = per_band[:, phase == k].sum(axis=1)
+        return out
+
+    def fundamental(self, r: np.ndarray) -> np.ndarray:
+        """Periodic model: amplitude b(r) (T) of the fundamental of B_r = b sin(p psi), from
+        the cosine fundamental of A over the quarter wave (``A_1 = -r b / p``)."""
+        if not self.periodic:
+            raise ValueError("the fundamental needs the periodic model")
+        p = self.design.pole_pairs
+        x, wg = np.polynomial.legendre.leggauss(64)
+        quarter = math.pi / (2 * p)
+        psi = quarter * (x + 1) / 2
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        a = self.a_at(np.repeat(r, psi.size), np.tile(psi, r.size)).reshape(r.size, psi.size)
+        a1 = (4 * p / math.pi) * (a * np.cos(p * psi)) @ (wg * quarter / 2)
+        return -p * a1 / r
+
+
+def _materials(design: ActuatorDesign, rc: np.ndarray, pc: np.ndarray, iron: bool,
+               mu_r: float, temperature: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per element (centroid radius rc, angle pc): reluctivity of the linear parts (m/H), the
+    iron mask, and the remanent polarisation (T, x and y)."""
+    from .field3d import ARCS, arc_radii, polarisation
+
+    d = design
+    nu = np.full(rc.shape, 1 / MU0)
+    m = np.zeros((2, rc.size))
+    width = d.pole_pitch / d.segments_per_pole
+    on_arc = np.abs(pc) < d.rotor_arc / 2
+    centre = (np.floor(pc / width) + 0.5) * width
+    br = remanence(d, temperature)
+    for arc in ARCS:
+        r1, r2 = arc_radii(d, arc)
+        inside = on_arc & (rc > r1) & (rc < r2)
+        pol = polarisation(d, arc, centre[inside])
+        c, s = np.cos(centre[inside]), np.sin(centre[inside])
+        m[0, inside] = br * (pol[:, 0] * c - pol[:, 1] * s)
+        m[1, inside] = br * (pol[:, 0] * s + pol[:, 1] * c)
+        nu[inside] = 1 / (MU0 * mu_r)
+    yoke = on_arc & (((rc > d.bore_radius) & (rc < d.inner_magnet_radii[0]))
+                     | ((rc > d.outer_magnet_radii[1]) & (rc < d.outer_radius)))
+    return nu, (yoke if iron else np.zeros_like(yoke)), m
+
+
+def _symmetric_solve(matrix, rhs: np.ndarray) -> np.ndarray:
+    """Sparse LU of a symmetric matrix with a minimum-degree ordering of A^T + A (several
+    times faster here than scipy's default column ordering)."""
+    from scipy.sparse.linalg import splu
+
+    lu = splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    return lu.solve(rhs)
+
+
+def _winding_profile(design: ActuatorDesign, tensor, mesh, basis, a: np.ndarray, rr: np.ndarray,
+                     pp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``Q(psi_j) = ∫ r A dr`` across the winding on every angular mesh line psi_j: the mesh's
+    radial edges lie on those lines and A is quadratic along each (P2), so Simpson's rule on
+    r A (cubic) is exact edge by edge."""
+    r1, r2 = design.winding_radii
+    i1, i2 = (int(np.argmin(np.abs(rr - x))) for x in (r1, r2))
+    n_r = rr.size
+    vertex = np.arange(n_r * pp.size)
+    # the tensor mesh's vertex of (radius index i, angle index j)
+    order = np.lexsort((tensor.p[0], tensor.p[1]))  # by angle, then radius
+    grid = vertex[order].reshape(pp.size, n_r)       # [j, i] -> vertex
+    nodal = basis.nodal_dofs[0]
+    edge_of = {}
+    for e, (u, v) in enumerate(mesh.facets.T):
+        edge_of[(min(u, v), max(u, v))] = e
+    q = np.zeros(pp.size)
+    for i in range(i1, i2):
+        lo, hi = grid[:, i], grid[:, i + 1]
+        mid = basis.facet_dofs[0][[edge_of[(min(u, v), max(u, v))] for u, v in zip(lo, hi)]]
+        ra, rb = rr[i], rr[i + 1]
+        q += (rb - ra) / 6 * (ra * a[nodal[lo]] + 2 * (ra + rb) * a[mid] + rb * a[nodal[hi]])
+    return pp, q
+
+
+def solve(design: ActuatorDesign, iron: bool = True, magnet_mu_r: float | None = None,
+          periodic: bool = False, settings: FemSettings = FemSettings(),
+          bh: BHCurve = BHCurve(), magnet_temperature: float = 20.0) -> SectionField:
+    """Solve the section (see the module). ``iron=False`` makes the yokes air;
+    ``magnet_mu_r`` defaults to the design's materials (1 for the closed form's limit)."""
+    import skfem
+    from skfem.helpers import dot, grad
+
+    t0 = time.perf_counter()
+    d = design
+    mu_r = d.materials.magnet_relative_permeability if magnet_mu_r is None else magnet_mu_r
+    if not (math.isfinite(mu_r) and mu_r >= 1):
+        raise ValueError(f"magnet_mu_r = {mu_r!r} must be >= 1")
+    rr, pp = radial_nodes(d, settings), angular_nodes(d, settings, periodic)
+    tensor = skfem.MeshTri.init_tensor(rr, pp)
+    r_, p_ = tensor.p
+    mesh = skfem.MeshTri(np.array([r_ * np.cos(p_), r_ * np.sin(p_)]), tensor.t)
+    rc, pc = r_[tensor.t].mean(axis=0), p_[tensor.t].mean(axis=0)
+    nu_lin, yoke, pol = _materials(d, rc, pc, iron, mu_r, magnet_temperature)
+    basis = skfem.Basis(mesh, skfem.ElementTriP2(), intorder=2)  # exact for P2 stiffness
+    nq = basis.X.shape[1]
+    mx = np.repeat(pol[0][:, None], nq, axis=1)
+    my = np.repeat(pol[1][:, None], nq, axis=1)
+    nu_m = np.repeat(nu_lin[:, None], nq, axis=1)
+
+    @skfem.LinearForm
+    def source(v, w):
+        return w["nu"] * (w["mx"] * grad(v)[1] - w["my"] * grad(v)[0])
+
+    @skfem.LinearForm
+    def internal(v, w):
+        return w["nu"] * dot(w["ga"], grad(v))
+
+    @skfem.BilinearForm
+    def jacobian(u, v, w):
+        return (w["nu"] * dot(grad(u), grad(v))
+                + 2 * w["dnu"] * dot(w["ga"], grad(u)) * dot(w["ga"], grad(v)))
+
+    facets = mesh.boundary_facets()
+    mid = mesh.p[:, mesh.facets[:, facets]].mean(axis=1)
+    on_axis = np.abs(np.arctan2(mid[1], mid[0])) < 1e-9 * max(1.0, pp[-1])
+    fixed = basis.get_dofs(facets[~on_axis]).all()
+    f = skfem.asm(source, basis, nu=nu_m, mx=mx, my=my)
+    norm0 = float(np.linalg.norm(np.delete(f, fixed))) or 1.0
+
+    def state(a: np.ndarray) -> tuple:
+        """Reluctivity, its derivative, grad A at the quadrature points, the residual and its
+        norm at the potential ``a``."""
+        ga = basis.interpolate(a).grad
+        nu, dnu = nu_m.copy(), np.zeros_like(nu_m)
+        if yoke.any():
+            nu[yoke], dnu[yoke] = bh.reluctivity(np.sqrt(ga[0][yoke] ** 2 + ga[1][yoke] ** 2))
+        res = skfem.asm(internal, basis, nu=nu, ga=ga) - f
+        res[fixed] = 0.0
+        return nu, dnu, ga, res, float(np.linalg.norm(res))
+
+    a = np.zeros(basis.N)
+    nu, dnu, ga, res, norm = state(a)
+    iterations = 0
+    while norm > settings.newton_tolerance * norm0:
+        if iterations == settings.newton_iterations:
+            raise RuntimeError(f"FEM: Newton did not converge in {iterations} iterations "
+                               f"(relative residual {norm / norm0:.2e})")
+        iterations += 1
+        k = skfem.asm(jacobian, basis, nu=nu, dnu=dnu, ga=ga)
+        step = skfem.solve(*skfem.condense(k, -res, D=fixed), solver=_symmetric_solve)
+        lam = 1.0
+        while True:  # halve the step while the residual grows
+            trial = a + lam * step
+            st = state(trial)
+            if st[-1] < norm or lam < 1e-3 or not yoke.any():
+                break
+            lam /= 2
+        a, (nu, dnu, ga, res, norm) = trial, st
+        if not yoke.any():  # linear: one solve is exact
+            break
+
+    q_psi, q = _winding_profile(d, tensor, mesh, basis, a, rr, pp)
+    peak, at = 0.0, (math.nan, math.nan)
+    if iron:
+        bmean = np.sqrt(ga[0] ** 2 + ga[1] ** 2).mean(axis=1)
+        inside = np.nonzero(yoke)[0]
+        k = inside[np.argmax(bmean[inside])]
+        peak, at = float(bmean[k]), (float(rc[k]), float(pc[k]))
+
+    def a_at(r: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        return basis.probes(np.array([r * np.cos(psi), r * np.sin(psi)])) @ a
+
+    return SectionField(design=d, iron=iron, magnet_mu_r=mu_r, periodic=periodic, psi=q_psi, q=q,
+                        yoke_peak=peak, yoke_peak_at=at, newton_iterations=iterations,
+                        dofs=basis.N, elements=mesh.t.shape[1],
+                        seconds=time.perf_counter() - t0, a_at=a_at)
