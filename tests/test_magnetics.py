@@ -1,5 +1,6 @@
 """Magnetics: closed form against magpylib, getFT against a Lorentz quadrature, the 3D torque map
-of the reference design, the optimiser, design-file validation, the ``design`` commands."""
+of the reference design (end turns as built), the optimiser, design-file validation, the
+``design`` commands. The rotor, thermal and FEM models have their own test files."""
 
 import json
 import math
@@ -25,10 +26,12 @@ def map3d(reference):
     return field3d.torque_map(reference)
 
 
-def test_full_ring_fundamental_matches_closed_form(reference):
+@pytest.mark.parametrize("segments", [4, 8])
+def test_full_ring_fundamental_matches_closed_form(reference, segments):
     """A full segmented ring, long enough to be 2D: the order-p harmonic of B_r at three radii
-    across the winding, each arc and both, within 1 % of the closed form, in phase (sin)."""
-    d = reference
+    across the winding, each arc and both, within 1 % of the closed form (its segmentation
+    factor included), in phase (sin); for 4 and 8 segments per pole."""
+    d = reference.replace_unchecked(segments_per_pole=segments)
     n = 512
     phi = np.arange(n) / n * 2 * np.pi
     radii = np.array([*d.winding_radii, d.winding_radius])
@@ -59,20 +62,44 @@ def test_getft_torque_on_a_coil_matches_a_lorentz_integral(reference):
     assert t_ft[2] == pytest.approx(t_lorentz[2], rel=1e-3)
 
 
-def test_3d_phase_torque_matches_a_filament_model(reference):
-    """The grid-and-shift 3D torque of one phase against filaments of its coils in the turned
-    magnets (neither its grid, nor its shifts, nor its smeared end windings)."""
+@pytest.mark.parametrize("phase", [0, 2])  # an outer-layer phase (A) and the middle one (C)
+def test_3d_phase_torque_matches_a_filament_model(reference, phase):
+    """The grid-and-shift 3D torque of one phase against closed filaments of its coils, as
+    built (straight sides, radial runs onto the layers, nested arches), in the turned magnets:
+    magpylib's B and a Lorentz quadrature along each filament, sharing neither the grid, nor
+    the shifts, nor the arch quadrature."""
     theta = 0.05
-    grid = field3d.phase_torques(reference, np.array([theta]))[0, 1]
-    filaments = field3d.filament_phase_torque(reference, 1, theta, n_r=2, n_phi=3, n_arc=24,
-                                              n_side=8)
+    grid = field3d.phase_torques(reference, np.array([theta]))[0, phase]
+    filaments = field3d.filament_phase_torque(reference, phase, theta, n_r=2, n_phi=3,
+                                              n_arc=24, n_side=8)
     assert filaments == pytest.approx(grid, rel=5e-3)
 
 
+def test_3d_torque_converges_and_end_turns_count(reference):
+    """A finer quadrature (every node count up by a third or more, psi steps halved) moves Kt by
+    < 1e-3 (``bench_magnetics.py --checks`` doubles everything); the end turns as built (runs
+    and arches) add torque over the straight parts alone."""
+    theta = np.linspace(-0.2, 0.2, 5)
+    finer = field3d.Quadrature(n_radial=8, n_axial=14, n_extension=3, n_end_radial=4, n_run=4,
+                               n_end=9, n_across=4, psi_per_segment=20)
+    kq = {}
+    for name, q in (("default", field3d.Quadrature()), ("finer", finer),
+                    ("straight", field3d.Quadrature(end_windings=False))):
+        kq[name] = (closed_form.phase_currents(reference, theta, 1.0)
+                    * field3d.phase_torques(reference, theta, q)).sum(axis=1).mean()
+    assert kq["finer"] == pytest.approx(kq["default"], rel=1e-3)
+    print(f"\nKt at 5 angles: straight parts {kq['straight']:.4f}, with end turns "
+          f"{kq['default']:.4f} ({100 * (kq['default'] / kq['straight'] - 1):+.2f} %) N m/A")
+    assert kq["default"] > 1.005 * kq["straight"]
+
+
 def test_reference_3d_map_rated_torque_ripple_symmetry(map3d, reference):
+    """The 3D map: at least 3.2 N m at rated current (the 5-minute current), ripple from the
+    arc's ends, and mirror-symmetric about the centre (the alternating end-turn layers give
+    phases A and B the same end turns)."""
     tm = map3d
     assert tm.method.startswith("3D magpylib")
-    assert abs(tm.rated_torque / 3.2 - 1) < 0.10
+    assert tm.rated_torque >= 3.2
     print(f"\n3D reference: Kt {tm.kt_nominal:.4f} N m/A, rated torque {tm.rated_torque:.4f} N m "
           f"({100 * (tm.rated_torque / 3.2 - 1):+.2f} % from 3.2), "
           f"ripple +-{100 * tm.ripple:.3f} %")
@@ -99,14 +126,23 @@ def test_ironless_torque_is_linear_in_i_q(map3d):
     assert field3d.polyline_torque(mags, v, 2.0, n_gauss=2)[2] == pytest.approx(2 * t1, rel=1e-12)
 
 
-def test_default_map_is_the_3d_map_of_the_reference_design(map3d, reference):
-    """The shipped assets/torque_map.json: the 3D model of the reference design, recording the
-    design and the code version (regenerate with ``sidestick design map --out assets``)."""
+def test_default_map_is_the_corrected_3d_map_of_the_reference_design(map3d, reference):
+    """The shipped assets/torque_map.json: the 3D model of the reference design with the 2D FEM
+    correction, recording the design, the correction's method and figures and the code version
+    (regenerate with ``sidestick design map --out assets``)."""
+    from sidestick_env.magnetics import fem
+
     shipped = TorqueMap.load(paths.TORQUE_MAP)
-    assert shipped.method == map3d.method
+    assert shipped.method == map3d.method + " + 2D FEM iron correction"
     assert shipped.design == reference.to_dict()
     assert shipped.version.startswith("sidestick_env")
-    np.testing.assert_allclose(shipped.torque, map3d.torque, rtol=1e-6, atol=1e-9)
+    (entry,) = shipped.corrections
+    assert entry["method"] == fem.METHOD
+    assert entry["figures"]["kt_after"] == pytest.approx(shipped.kt_nominal, rel=1e-12)
+    assert entry["figures"]["kt_before"] == pytest.approx(map3d.kt_nominal, rel=1e-6)
+    corr = fem.correction(reference, map3d.theta)
+    np.testing.assert_allclose(shipped.torque, fem.apply(map3d, corr).torque, rtol=1e-6,
+                               atol=1e-9)
 
 
 def test_performance_of_the_reference(map3d, reference):
@@ -118,13 +154,20 @@ def test_performance_of_the_reference(map3d, reference):
                                   * perf.rated_current ** 2))
     rise = perf.winding_end_temperature - op.start_temperature
     assert 20 < rise < 80  # DESIGN §3: about 40 K in 5 minutes at 3.2 N m
+    # the rated current is the 5-minute limit (rounded down): the winding would reach 140 degC
+    assert perf.five_minute_current == pytest.approx(reference.rated_current, rel=0.01)
+    assert perf.five_minute_current >= reference.rated_current
+    assert perf.five_minute_torque >= 3.2
+    w, _ = perf.network.response(op.thermal_duration, (op.start_temperature,) * 2,
+                                 op.start_temperature, current=perf.five_minute_current)
+    assert w == pytest.approx(reference.materials.winding_max_temperature, abs=1e-6)
 
 
 def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_path):
     from sidestick_env.env import SidestickEnv
 
-    settings = optimize.Settings(starts=1, pole_pairs=(24,), max_rotor_arc=45 * DEG,
-                                 maxiter=60, confirm=1)
+    settings = optimize.Settings(starts=1, refine=1, pole_pairs=(24,), segments=(4,),
+                                 max_rotor_arc=45 * DEG, maxiter=60, confirm=1)
     result = optimize.optimize(settings)
     d = result.design
     assert d.violations() == []
@@ -140,6 +183,7 @@ def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_
     env = SidestickEnv("nominal_step", torque_map=map_file)
     tm = env.torque_map
     assert tm.design == d.to_dict() and tm.method.startswith("3D magpylib")
+    assert tm.corrections and tm.method.endswith("2D FEM iron correction")
     env.reset(seed=0)
     demand = 0.15  # N m on the axis, held: the stick runs through the travel
     theta, torque, current = 0.0, [], []
@@ -165,16 +209,45 @@ def test_optimizer_returns_a_feasible_design_whose_map_drives_the_simulator(tmp_
     np.testing.assert_allclose(kt_seen, tm.kt(angles[on], 1.0), rtol=1e-9)
 
 
-def test_optimizer_corrects_the_closed_form_where_3d_breaks_a_constraint():
-    """Efficiency alone with a torque requirement the closed-form optimum just meets: the 3D
-    torque falls short, so the local search reruns on the 3D/closed-form Kt ratio."""
-    settings = optimize.Settings(weights=(0.0, 1.0), starts=1, pole_pairs=(36,),
-                                 max_rotor_arc=50 * DEG, confirm=1,
+def test_optimizer_maps_the_closed_form_onto_the_confirmed_model():
+    """Efficiency alone with a torque requirement the closed-form optimum just meets: the
+    confirmed (3D + FEM) torque differs, so the local search reruns on the confirmed/closed-form
+    Kt ratio until the two agree, and the result holds in the confirmed model."""
+    settings = optimize.Settings(weights=(0.0, 1.0), starts=1, refine=1, pole_pairs=(36,),
+                                 segments=(4,), max_rotor_arc=50 * DEG, confirm=1,
                                  op=performance.OperatingPoint(torque_spec=4.0))
     result = optimize.optimize(settings)
-    assert result.kt_correction < 0.999  # the correction was needed and applied
+    assert abs(result.kt_correction - 1) > 1e-3  # the mapping was needed and applied
+    assert result.kt_correction == pytest.approx(
+        result.model3d.kt / performance.closed_form_kt(result.design), rel=2e-3)
     assert result.model3d.ok and result.model3d.torque >= 4.0
     assert result.design.violations() == []
+
+
+def test_min_mass_is_lighter_than_the_reference_and_holds_the_requirement():
+    """``min-mass`` on a small search: at least 3.2 N m held 5 minutes from the hot soak in the
+    confirmed model (3D + FEM), the winding at or under 140 degC and the magnets under 165 degC
+    then, inside the box, and lighter than the reference design."""
+    from sidestick_env.magnetics.thermal import ThermalNetwork
+
+    settings = optimize.Settings(objective="min-mass", starts=2, refine=1, pole_pairs=(24, 36),
+                                 segments=(8,), confirm=1)
+    result = optimize.optimize(settings)
+    d, perf = result.design, result.model3d
+    op = settings.op
+    assert d.violations() == [] and perf.ok, perf.failures
+    assert perf.five_minute_torque >= 3.2
+    net = ThermalNetwork.of(d, op.thermal)
+    w, s = net.response(op.thermal_duration, (op.start_temperature,) * 2, op.start_temperature,
+                        current=perf.thermal_current)
+    assert w <= 140.0 + 1e-6 and s < 165.0
+    assert d.rated_current == pytest.approx(perf.five_minute_current, rel=1e-9)
+    reference = ActuatorDesign.load(paths.REFERENCE_DESIGN)
+    print(f"\nmin-mass (small search): {d.mass:.3f} kg (reference {reference.mass:.3f} kg), "
+          f"5-minute torque {perf.five_minute_torque:.3f} N m, p = {d.pole_pairs}")
+    assert d.mass < reference.mass
+    text = optimize.summary(result)
+    assert "objective min-mass" in text and "paper Table 2" in text and "3.17" in text
 
 
 def _set(**fields):
@@ -192,6 +265,12 @@ def _set_material(**fields):
     (_set(gap=-0.001), "gap = -0.001 m must be >= 0"),
     (_set(winding_radius=0.148), r"r_f = .* must be <= H_box"),
     (_set(active_length=0.05), "P_box"),
+    (_set(end_layer_offset=0.004), "end_layer_offset = 4 mm must be >= winding_thickness"),
+    (_set(end_extension=-0.001), "end_extension = -0.001 m must be >= 0"),
+    (_set(segments_per_pole=5), "segments_per_pole = 5 must be one of 2, 4, 6, 8"),
+    (_set(segments_per_pole=16), "segments 0.91 mm wide .* min_segment_width = 1.50 mm"),
+    (_set(carrier={"arms": 0}), r"carrier\.arms = 0 must be a whole number from 1 to 12"),
+    (_set(carrier={"mass": 1.0}), "carrier must be an object"),
     (_set(turns_per_phase=400), "fill factor"),
     (_set(poles="six"), "poles = 'six' must be a whole number"),
     (_set_material(remanence=0.0), r"materials\.remanence = 0\.0 must be"),
@@ -211,7 +290,9 @@ def test_design_map_command_writes_the_map_and_refuses_bad_files(tmp_path, capsy
     assert main(["design", "map", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     for needle in ("3D magpylib", "rated torque", "ripple", "efficiency eq. 10 at 100 deg/s",
-                   "operating_point.speed", "wrote"):
+                   "operating_point.speed", "wrote", "FEM correction", "yoke peak flux density",
+                   "end turns as built", "moving parts", "thermal network: time constants",
+                   "thermal.surface_coefficient", "5-minute torque"):
         assert needle in text, needle
     tm = TorqueMap.load(tmp_path / "torque_map.json")
     assert tm.method.startswith("3D magpylib")
@@ -222,7 +303,8 @@ def test_design_map_command_writes_the_map_and_refuses_bad_files(tmp_path, capsy
 
 
 def test_design_optimize_command(tmp_path, capsys):
-    assert main(["design", "optimize", "--starts", "1", "--no-3d", "--out", str(tmp_path)]) == 0
+    assert main(["design", "optimize", "--starts", "1", "--refine", "1", "--pole-pairs", "24",
+                 "24", "--segments", "4", "--no-3d", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     for needle in ("paper Table 2", "3.17", "0.95", "3.65 as printed", "3.34", "wrote"):
         assert needle in captured.out, needle
@@ -232,6 +314,10 @@ def test_design_optimize_command(tmp_path, capsys):
     TorqueMap.load(tmp_path / "optimized_torque_map.json")
     assert main(["design", "optimize", "--weights", "0.7", "0.7"]) == 2
     assert "sum to 1 (paper eq. 8)" in capsys.readouterr().err
+    assert main(["design", "optimize", "--pole-pairs", "30", "20"]) == 2
+    assert "--pole-pairs 30 20: need 2 <= MIN <= MAX <= 180" in capsys.readouterr().err
+    assert main(["design", "optimize", "--objective", "min-mass", "--sweep", "3"]) == 2
+    assert "--sweep varies the paper objective's weights" in capsys.readouterr().err
 
 
 def test_plots_write_labelled_pngs(tmp_path, reference, map3d):

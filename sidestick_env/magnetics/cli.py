@@ -11,26 +11,36 @@ from pathlib import Path
 
 from .. import paths
 from .design import DEG, ActuatorDesign
+from .optimize import OBJECTIVES
 
 
 class Progress:
-    """Status lines on stderr: rewritten in place on a terminal, milestones only otherwise."""
+    """Progress on stderr: a tqdm bar with the status line on a terminal, the milestone lines
+    only otherwise (logs, pipes, tests)."""
 
     def __init__(self, stream=None):
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.width = 0
+        self.bar = None
 
-    def __call__(self, line: str, milestone: bool = False) -> None:
-        if self.tty:
-            self.stream.write("\r" + line.ljust(self.width))
-            self.width = len(line)
-            if milestone and line.startswith("done"):
-                self.stream.write("\n")
-                self.width = 0
-        elif milestone:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+    def __call__(self, line: str, milestone: bool = False, step: tuple | None = None) -> None:
+        if not self.tty:
+            if milestone:
+                self.stream.write(line + "\n")
+                self.stream.flush()
+            return
+        from tqdm import tqdm
+
+        if self.bar is None:
+            self.bar = tqdm(total=step[1] if step else None, file=self.stream, leave=True,
+                            dynamic_ncols=True)
+        if step is not None:
+            self.bar.total = step[1]
+            self.bar.n = step[0]
+        self.bar.set_postfix_str(line, refresh=True)
+        if line.startswith("done") or " done:" in line:
+            self.bar.close()
+            self.bar = None
 
 
 def _out_dir(path: str) -> Path:
@@ -40,29 +50,95 @@ def _out_dir(path: str) -> Path:
 
 
 def _figures(design: ActuatorDesign, tmap, out: Path, prefix: str) -> list[Path]:
-    """Airgap field, Kt over the travel and per-phase torques, 3D against the closed form."""
+    """Airgap field, Kt over the travel (closed form, 3D, 3D + FEM) and per-phase torques, 3D
+    against the closed form; the FEM section when the map was corrected."""
     import numpy as np
 
-    from . import closed_form, field3d, plots
+    from . import closed_form, fem, field3d, plots
     from .torque_map import TorqueMap
 
     theta = tmap.theta
     k3 = field3d.phase_torques(design, theta)
-    return [
+    maps = {"closed form": TorqueMap.closed_form(design)}
+    if tmap.corrections:
+        maps["3D magpylib"] = field3d.torque_map(design, n_theta=theta.size)
+    maps[tmap.method.split(":")[0] + (" + FEM" if tmap.corrections else "")] = tmap
+    files = [
         plots.airgap_field(design, out / f"{prefix}airgap_field.png"),
-        plots.kt_over_travel({"3D magpylib": tmap, "closed form": TorqueMap.closed_form(design)},
-                             out / f"{prefix}kt.png"),
+        plots.kt_over_travel(maps, out / f"{prefix}kt.png"),
         plots.phase_torques(np.asarray(theta), {"3D": k3,
                                                 "closed form": closed_form.phase_torques(design,
                                                                                          theta)},
                             out / f"{prefix}phase_torques.png"),
     ]
+    if tmap.corrections:
+        files.append(plots.fem_section(fem.solve(design), out / f"{prefix}fem_section.png"))
+    return files
+
+
+def design_lines(design: ActuatorDesign) -> list[str]:
+    """The geometry behind the figures: end turns, depth, resistances, rotor mass properties."""
+    d = design
+    rot = d.rotor
+    ra, rb, rc = d.phase_resistances()
+    i = rot.inertia
+    return [
+        f"end turns as built: straight extension {d.end_extension * 1e3:g} mm beyond the "
+        f"magnets, crossing layers at 0 and +-{d.end_layer_offset * 1e3:g} mm, arches up to "
+        f"{d.arch_height(d.end_layer_offset) * 1e3:.2f} mm: end region "
+        f"{d.end_region_length * 1e3:.2f} mm per side; depth {d.depth * 1e3:.2f} mm (box "
+        f"{d.box_depth * 1e3:g} mm) with the carrier plate "
+        f"{d.carrier.plate_thickness * 1e3:g} mm + {d.carrier.plate_clearance * 1e3:g} mm",
+        f"mean turn {d.turn_length * 1e3:.1f} mm; phase resistance at 20 degC A/B/C "
+        f"{ra:.4f}/{rb:.4f}/{rc:.4f} ohm (mean {d.phase_resistance():.4f} ohm)",
+        "masses: " + ", ".join(f"{k} {v * 1e3:.1f} g" for k, v in d.masses.items())
+        + f"; active mass {d.mass:.4f} kg",
+        f"moving parts (for the plant, SI, actuator frame: z the axis, x through the arc's "
+        f"middle): mass {rot.mass:.4f} kg, inertia about the axis {rot.axial_inertia:.6f} kg m^2, "
+        f"centre of mass at radius {rot.com_radius * 1e3:.2f} mm (z = {rot.com[2] * 1e3:.2f} mm); "
+        f"inertia about it [[{i[0, 0]:.3e}, {i[0, 1]:.1e}, {i[0, 2]:.3e}], [.., {i[1, 1]:.3e}, "
+        f"{i[1, 2]:.1e}], [.., .., {i[2, 2]:.3e}]] kg m^2",
+    ]
+
+
+def fem_lines(tmap) -> list[str]:
+    """The FEM correction's figures, as the map records them."""
+    out = []
+    for c in tmap.corrections:
+        f = c["figures"]
+        flag = "SATURATED: thicken the yokes" if f["yoke_saturated"] else "within"
+        out += [
+            f"FEM correction (2D, {f['elements']} P2 elements, {f['newton_iterations']} Newton "
+            f"iterations, {f['seconds']:.2f} s): Kt x {f['kt_ratio']:.4f} (2D Kt "
+            f"{f['kt_2d_air']:.4f} with everything as air, {f['kt_2d_iron']:.4f} with the FeCo "
+            f"yokes and magnet mu_r {f['magnet_mu_r']:g}); 2D ripple +-"
+            f"{100 * f['ripple_2d_air']:.2f} % -> +-{100 * f['ripple_2d_iron']:.2f} %",
+            f"  map: Kt {f['kt_before']:.4f} -> {f['kt_after']:.4f} N m/A, ripple +-"
+            f"{100 * f['ripple_before']:.2f} % -> +-{100 * f['ripple_after']:.2f} %",
+            f"  yoke peak flux density {f['yoke_peak_flux_density']:.3f} T (element mean, at "
+            f"r = {f['yoke_peak_at_r_psi'][0] * 1e3:.1f} mm, psi = "
+            f"{f['yoke_peak_at_r_psi'][1] / DEG:.2f} deg): {flag} the {f['yoke_flux_limit']:g} "
+            f"T limit",
+        ]
+    return out
+
+
+def thermal_lines(design: ActuatorDesign, perf) -> list[str]:
+    """Steady state and time constants of the design's thermal network."""
+    net = perf.network
+    fast, slow = net.time_constants
+    p = net.joule_loss(perf.thermal_current, 20.0)
+    dw, ds = net.steady_state(p)
+    return [f"thermal network: time constants {fast:.1f} s and {slow:.1f} s; at the "
+            f"{perf.thermal_current:.3f} A of the thermal check held for ever, {p:.2f} W "
+            f"(at 20 degC) settle {dw:.1f} K (winding) and {ds:.1f} K (structure) above ambient "
+            f"(constant R; with R(T) the losses grow with the winding's temperature)"]
 
 
 def cmd_map(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from . import field3d
+    from . import fem, field3d
     from .performance import OperatingPoint, closed_form_kt, evaluate, of_map, report
     from .torque_map import TorqueMap
 
@@ -70,15 +146,25 @@ def cmd_map(args: argparse.Namespace) -> int:
     design = ActuatorDesign.load(design_path)
     out = _out_dir(args.out)
     t0 = time.perf_counter()
-    tmap = TorqueMap.closed_form(design) if args.closed_form else field3d.torque_map(design)
+    if args.closed_form:
+        tmap = TorqueMap.closed_form(design)
+    elif args.no_fem:
+        tmap = field3d.torque_map(design)
+    else:
+        tmap = fem.corrected_torque_map(design)
     seconds = time.perf_counter() - t0
     target = tmap.save(out / "torque_map.json")
     kt = tmap.kt(tmap.theta[np.abs(tmap.theta) <= design.travel + 1e-12])
     spec = OperatingPoint().torque_spec
     print(f"design {design_path}: p = {design.pole_pairs}, {design.poles} poles on "
-          f"{design.rotor_arc / DEG:g} deg, stator arc {design.stator_arc / DEG:g} deg")
+          f"{design.rotor_arc / DEG:g} deg, stator arc {design.stator_arc / DEG:g} deg, "
+          f"{design.segments_per_pole} segments per pole")
+    for line in design_lines(design):
+        print(line)
     print(f"torque map by {tmap.method}: {tmap.theta.size} angles over "
           f"+-{tmap.theta[-1] / DEG:g} deg x {tmap.i_q.size} currents, in {seconds:.2f} s")
+    for line in fem_lines(tmap):
+        print(line)
     print(f"Kt {tmap.kt_nominal:.4f} N m/A (mean over +-{design.travel / DEG:g} deg at rated "
           f"current {tmap.rated_current:.3f} A), rated torque {tmap.rated_torque:.4f} N m "
           f"({100 * (tmap.rated_torque / spec - 1):+.2f} % from {spec:g} N m), ripple "
@@ -87,7 +173,10 @@ def cmd_map(args: argparse.Namespace) -> int:
     print()
     cols = {"closed form": evaluate(design, closed_form_kt(design), model="closed form")}
     if not args.closed_form:
-        cols["3D"] = of_map(design, tmap)
+        cols["3D + FEM" if tmap.corrections else "3D"] = of_map(design, tmap)
+    for line in thermal_lines(design, list(cols.values())[-1]):
+        print(line)
+    print()
     print(report(cols))
     print(f"\nwrote {target} ({target.stat().st_size // 1024} KiB; records the design and "
           f"{tmap.version})")
@@ -103,9 +192,20 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     from . import optimize, plots
 
     base = ActuatorDesign.load(Path(args.design) if args.design else paths.REFERENCE_DESIGN)
-    settings = optimize.Settings(weights=tuple(args.weights), starts=args.starts, seed=args.seed,
+    p_lo, p_hi = args.pole_pairs
+    if args.sweep and args.objective != "paper":
+        raise ValueError("--sweep varies the paper objective's weights: use it with "
+                         "--objective paper")
+    if not 2 <= p_lo <= p_hi <= 180:
+        raise ValueError(f"--pole-pairs {p_lo} {p_hi}: need 2 <= MIN <= MAX <= 180")
+    settings = optimize.Settings(objective=args.objective, weights=tuple(args.weights),
+                                 starts=args.starts, refine=args.refine, seed=args.seed,
                                  max_mass=args.max_mass, confirm=0 if args.no_3d else 3,
-                                 fill_box_length=not args.box_inequality)
+                                 fem=not args.no_fem, pole_pairs=tuple(range(p_lo, p_hi + 1)),
+                                 segments=tuple(args.segments),
+                                 fill_box_length=True if args.objective == "paper"
+                                 and not args.box_inequality else None if
+                                 args.objective == "paper" else False)
     out = _out_dir(args.out)
     progress = Progress()
     result = optimize.optimize(settings, base, progress)
@@ -145,24 +245,41 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     mp.add_argument("--out", default=".", help="folder for torque_map.json (default: .)")
     mp.add_argument("--closed-form", action="store_true",
                     help="use the 2D closed form instead of the 3D model")
+    mp.add_argument("--no-fem", action="store_true",
+                    help="3D model without the 2D FEM iron correction (yokes as air, mu_r 1)")
     mp.add_argument("--plots", action="store_true",
-                    help="also write airgap_field.png, kt.png, phase_torques.png")
+                    help="also write airgap_field.png, kt.png, phase_torques.png (and "
+                         "fem_section.png)")
     mp.set_defaults(func=cmd_map)
 
-    op = dsub.add_parser("optimize", help="optimise the design (paper eq. 6-10)")
+    op = dsub.add_parser("optimize", help="optimise the design (paper eq. 6-10, or the "
+                                          "5-minute problem)")
+    op.add_argument("--objective", default="paper", choices=OBJECTIVES,
+                    help="paper: eq. 6-10 as printed (default); min-mass: lightest design "
+                         "holding 3.2 N m for 5 min from the hot soak; max-torque-per-mass")
     op.add_argument("--weights", type=float, nargs=2, default=(0.5, 0.5),
                     metavar=("G_TORQUE", "G_EFFICIENCY"),
                     help="gamma_1 (torque) and gamma_2 (efficiency), summing to 1 (eq. 8)")
     op.add_argument("--out", default=".", help="folder for the results (default: .)")
     op.add_argument("--design", default=None,
                     help="design JSON giving the fixed figures (default: the reference)")
-    op.add_argument("--starts", type=int, default=8, help="Sobol starts per pole candidate")
+    op.add_argument("--starts", type=int, default=8,
+                    help="Sobol starts per refined candidate")
+    op.add_argument("--refine", type=int, default=4,
+                    help="best screened (p, poles) refined from every start (default 4)")
+    op.add_argument("--pole-pairs", type=int, nargs=2, default=(12, 48), metavar=("MIN", "MAX"),
+                    help="integer range of pole pairs p searched (default 12 48)")
+    op.add_argument("--segments", type=int, nargs="+", default=(4, 8),
+                    help="Halbach segments per pole searched (default 4 8)")
     op.add_argument("--seed", type=int, default=0, help="Sobol scrambling seed")
     op.add_argument("--max-mass", type=float, default=None, help="active-mass limit, kg")
     op.add_argument("--box-inequality", action="store_true",
-                    help="keep the stator chord <= L_box instead of = L_box (eq. 3)")
+                    help="paper objective: keep the stator chord <= L_box instead of = L_box "
+                         "(eq. 3; the other objectives always do)")
     op.add_argument("--no-3d", action="store_true",
                     help="skip the 3D confirmation (closed form only)")
+    op.add_argument("--no-fem", action="store_true",
+                    help="confirm with the 3D model alone (no 2D FEM iron correction)")
     op.add_argument("--sweep", type=int, default=0, metavar="N",
                     help="also sweep N weights gamma_1 in [0, 1] and plot the trade-off")
     op.set_defaults(func=cmd_optimize)

@@ -10,6 +10,7 @@ constructor refuses a design that breaks one.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -134,13 +135,16 @@ class ActuatorDesign:
     pole_pitch: float = 7.5 * DEG      # rad, one pole of the virtual full machine
     poles: int = 6                     # poles on the rotor arc: alpha_r = poles * pole_pitch
     segments_per_pole: int = 4         # Halbach segments per pole (SEGMENTS_PER_POLE)
-    active_length: float = 0.036       # m, axial (length of the magnets)
+    active_length: float = 0.026       # m, axial (magnets): what the 60 mm depth leaves (36 mm
+    #                                    fitted only with end turns that could not be built)
     end_extension: float = 0.001       # m, straight coil sides beyond the magnets (assumed)
     end_layer_offset: float = 0.006    # m, radial offset of the crossing end-turn layers
     turns_per_phase: int = 200
     wire_area: float = 0.39e-6         # m^2, copper cross-section of one conductor
     max_fill_factor: float = 0.55      # copper / winding cross-section (assumed)
-    rated_current_density: float = 7.5e6  # A/m^2 peak, 5-minute rating (assumed)
+    min_segment_width: float = 0.0015  # m, narrowest magnet segment (assumed: brittle SmCo)
+    rated_current_density: float = 14.5e6  # A/m^2 peak, the 5-minute rating: the reference's
+    #                                    5-minute thermal limit from the hot soak, rounded down
     materials: Materials = field(default_factory=Materials)
     carrier: Carrier = field(default_factory=Carrier)
 
@@ -194,6 +198,11 @@ class ActuatorDesign:
     def outer_radius(self) -> float:
         """r_f, the outer radius of the outer yoke, m."""
         return self.outer_magnet_radii[1] + self.yoke_thickness
+
+    @property
+    def segment_width(self) -> float:
+        """Arc width of the narrowest magnet segment (the inner arc's, at its inner face), m."""
+        return self.inner_magnet_radii[0] * self.pole_pitch / self.segments_per_pole
 
     @property
     def band_width(self) -> float:
@@ -256,7 +265,7 @@ class ActuatorDesign:
                    for o in self.layer_offsets()[position])
         return straight + ends
 
-    @property
+    @functools.cached_property
     def phase_turn_lengths(self) -> tuple[float, float, float]:
         """Mean turn length of phases A, B, C, m (A: first coil of each group, C: middle, B:
         last; see :data:`END_LAYERS`)."""
@@ -288,7 +297,7 @@ class ActuatorDesign:
     def _arc_volume(self, r1: float, r2: float, arc: float) -> float:
         return arc * (r2 ** 2 - r1 ** 2) / 2 * self.active_length
 
-    @property
+    @functools.cached_property
     def masses(self) -> dict[str, float]:
         """Mass by part, kg: the rotor's (magnets, yokes, carrier, from :mod:`.rotor`) and the
         winding's (copper of every turn, end turns included; the epoxy filling the bundles at
@@ -313,7 +322,7 @@ class ActuatorDesign:
         m, masses = self.materials, self.masses
         return masses["copper"] * m.copper_specific_heat + masses["epoxy"] * m.epoxy_specific_heat
 
-    @property
+    @functools.cached_property
     def rotor(self):
         """Mass properties of the moving parts (magnet arcs, yokes, carrier) in the actuator
         frame (z along the axis, x through the middle of the rotor arc):
@@ -343,6 +352,8 @@ class ActuatorDesign:
             "winding: fill factor <= max_fill_factor": (self.fill_factor, self.max_fill_factor),
             "20 % of winding_radius < inner yoke bore radius": (0.2 * self.winding_radius,
                                                                 self.bore_radius),
+            "magnets: min_segment_width <= narrowest segment": (self.min_segment_width,
+                                                                self.segment_width),
             "end turns: winding thickness <= layer offset (crossing bundles clear)": (
                 self.winding_thickness, o),
             "end turns: outer layer within r_f": (self.winding_radius + o + half,
@@ -363,6 +374,16 @@ class ActuatorDesign:
             object.__setattr__(new, name, changes.get(name, getattr(self, name)))
         return new
 
+    def with_rating(self, current_density: float) -> "ActuatorDesign":
+        """An unchecked copy with another ``rated_current_density`` (A/m^2), keeping what was
+        computed of the geometry (masses, turn lengths, rotor), which the rating does not
+        change."""
+        new = self.replace_unchecked(rated_current_density=current_density)
+        for name in ("masses", "phase_turn_lengths", "rotor"):
+            if name in self.__dict__:
+                new.__dict__[name] = self.__dict__[name]
+        return new
+
     def checked(self) -> "ActuatorDesign":
         """The same design, validated (raises ValueError naming every broken constraint)."""
         return dataclasses.replace(self)
@@ -377,7 +398,8 @@ class ActuatorDesign:
 
         for name in ("box_length", "box_height", "box_depth", "travel", "winding_radius",
                      "winding_thickness", "magnet_thickness", "pole_pitch", "active_length",
-                     "wire_area", "max_fill_factor", "rated_current_density"):
+                     "wire_area", "max_fill_factor", "rated_current_density",
+                     "min_segment_width"):
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0,
                  f"{name} = {v!r} must be a finite positive number")
@@ -426,6 +448,10 @@ class ActuatorDesign:
         need(self.fill_factor <= self.max_fill_factor,
              f"winding: fill factor {self.fill_factor:.3f} must be <= max_fill_factor = "
              f"{self.max_fill_factor:.3f} (too many turns or too thick a wire for the band)")
+        need(self.segment_width >= self.min_segment_width * (1 - 1e-9),
+             f"magnets: segments {self.segment_width * 1e3:.2f} mm wide (inner arc, "
+             f"{self.segments_per_pole} per pole) must be >= min_segment_width = "
+             f"{self.min_segment_width * 1e3:.2f} mm")
         need(self.end_layer_offset >= self.winding_thickness * (1 - 1e-9),
              f"end_layer_offset = {self.end_layer_offset * 1e3:.3g} mm must be >= "
              f"winding_thickness = {self.winding_thickness * 1e3:.3g} mm (the three crossing "

@@ -192,6 +192,9 @@ class SectionField:
     elements: int
     seconds: float
     a_at: object = field(repr=False, default=None)  # callable: A (Wb/m) at (r, psi) arrays
+    points: np.ndarray = field(repr=False, default=None)     # (2, n) mesh vertices, m
+    triangles: np.ndarray = field(repr=False, default=None)  # (3, n_el) vertex indices
+    element_b: np.ndarray = field(repr=False, default=None)  # (n_el,) |B| element mean, T
 
     def band_integrals(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """``∫∫ r^2 B_r dr dpsi`` (T m^3) over the winding's thickness and psi ``lo`` to ``hi``."""
@@ -378,8 +381,8 @@ def solve(design: ActuatorDesign, iron: bool = True, magnet_mu_r: float | None =
 
     q_psi, q = _winding_profile(d, tensor, mesh, basis, a, rr, pp)
     peak, at = 0.0, (math.nan, math.nan)
+    bmean = np.sqrt(ga[0] ** 2 + ga[1] ** 2).mean(axis=1)
     if iron:
-        bmean = np.sqrt(ga[0] ** 2 + ga[1] ** 2).mean(axis=1)
         inside = np.nonzero(yoke)[0]
         k = inside[np.argmax(bmean[inside])]
         peak, at = float(bmean[k]), (float(rc[k]), float(pc[k]))
@@ -390,4 +393,124 @@ def solve(design: ActuatorDesign, iron: bool = True, magnet_mu_r: float | None =
     return SectionField(design=d, iron=iron, magnet_mu_r=mu_r, periodic=periodic, psi=q_psi, q=q,
                         yoke_peak=peak, yoke_peak_at=at, newton_iterations=iterations,
                         dofs=basis.N, elements=mesh.t.shape[1],
-                        seconds=time.perf_counter() - t0, a_at=a_at)
+                        seconds=time.perf_counter() - t0, a_at=a_at, points=mesh.p,
+                        triangles=mesh.t, element_b=bmean)
+
+
+# --- the correction the torque map applies ---------------------------------------------------
+def kq_kd(design: ActuatorDesign, theta: np.ndarray, phase_kt: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """Torque per ampere of i_q and of i_d (N m/A) at theta from per-phase torques."""
+    kq = (phase_currents(design, theta, 1.0, 0.0) * phase_kt).sum(axis=1)
+    kd = (phase_currents(design, theta, 0.0, 1.0) * phase_kt).sum(axis=1)
+    return kq, kd
+
+
+def _travel_stats(design: ActuatorDesign, theta: np.ndarray, kq: np.ndarray
+                  ) -> tuple[float, float]:
+    inside = np.abs(theta) <= design.travel + 1e-12
+    k = kq[inside]
+    return float(k.mean()), float((k.max() - k.min()) / 2 / k.mean())
+
+
+@dataclass(frozen=True)
+class Correction:
+    """What iron and the magnets' permeability change, from two 2D solves of the section: with
+    the FeCo yokes and mu_r (``iron``) and with everything as air, mu_r = 1 (``air``, the closed
+    form's physics with the arc's ends). Per map angle, ``kq_ratio = kq_iron / kq_air`` and
+    ``kd_shift = (kd_iron - kd_air) / kq_air``; the 3D map becomes
+    ``kq_3D kq_ratio`` and ``kd_3D + kq_3D kd_shift``."""
+
+    theta: np.ndarray
+    kq_ratio: np.ndarray
+    kd_shift: np.ndarray
+    air: SectionField
+    iron: SectionField
+    settings: FemSettings
+    bh: BHCurve
+    seconds: float
+
+    @property
+    def figures(self) -> dict:
+        """The correction's figures (SI; Kt means and ripples over the travel, 2D)."""
+        d = self.iron.design
+        kt_air, rip_air = _travel_stats(d, self.theta, kq_kd(d, self.theta,
+                                                             self.air.phase_torques(self.theta))[0])
+        kt_iron, rip_iron = _travel_stats(d, self.theta,
+                                          kq_kd(d, self.theta,
+                                                self.iron.phase_torques(self.theta))[0])
+        return {"kt_2d_air": kt_air, "kt_2d_iron": kt_iron, "kt_ratio": kt_iron / kt_air,
+                "ripple_2d_air": rip_air, "ripple_2d_iron": rip_iron,
+                "magnet_mu_r": self.iron.magnet_mu_r,
+                "yoke_peak_flux_density": self.iron.yoke_peak,
+                "yoke_peak_at_r_psi": list(self.iron.yoke_peak_at),
+                "yoke_flux_limit": self.bh.flux_limit,
+                "yoke_saturated": bool(self.iron.yoke_peak > self.bh.flux_limit),
+                "newton_iterations": self.iron.newton_iterations,
+                "elements": int(self.iron.elements), "dofs": int(self.iron.dofs),
+                "seconds": self.seconds}
+
+    def record(self) -> dict:
+        """The entry the torque map keeps: method, figures, settings and the B-H curve."""
+        return {"method": METHOD, "figures": self.figures,
+                "settings": {r["name"]: r["value"] for r in self.settings.rows()},
+                "bh_curve": {"H_A_per_m": list(self.bh.field_strength),
+                             "B_T": list(self.bh.flux_density),
+                             "source": "assumed: typical 49Co-49Fe-2V DC curve (BHCurve)"}}
+
+
+METHOD = ("2D FEM (scikit-fem, P2, Newton): per-angle ratio of the section's Kt with the FeCo "
+          "yokes (non-linear B-H) and the magnets' mu_r to Kt with everything as air "
+          "(mu_r = 1), applied to kq (and the change of kd relative to kq)")
+
+
+def correction(design: ActuatorDesign, theta: np.ndarray, settings: FemSettings = FemSettings(),
+               bh: BHCurve = BHCurve()) -> Correction:
+    """The 2D correction of :class:`Correction` at rotor angles theta (rad)."""
+    t0 = time.perf_counter()
+    theta = np.asarray(theta, dtype=float)
+    air = solve(design, iron=False, magnet_mu_r=1.0, settings=settings, bh=bh)
+    iron = solve(design, iron=True, settings=settings, bh=bh)
+    kq_air, kd_air = kq_kd(design, theta, air.phase_torques(theta))
+    kq_iron, kd_iron = kq_kd(design, theta, iron.phase_torques(theta))
+    return Correction(theta=theta, kq_ratio=kq_iron / kq_air, kd_shift=(kd_iron - kd_air) / kq_air,
+                      air=air, iron=iron, settings=settings, bh=bh,
+                      seconds=time.perf_counter() - t0)
+
+
+def apply(tmap: TorqueMap, corr: Correction) -> TorqueMap:
+    """``tmap`` with the correction applied on its own angles, recorded in ``corrections``."""
+    if corr.theta.shape != tmap.theta.shape or not np.allclose(corr.theta, tmap.theta,
+                                                               atol=1e-12):
+        raise ValueError("FEM correction: computed on other angles than the map's")
+    kq = tmap.kq
+    kd = np.zeros_like(kq) if tmap.kd is None else tmap.kd
+    new_kq = kq * corr.kq_ratio
+    entry = corr.record()
+    entry["figures"] = dict(entry["figures"], kt_before=tmap.kt_nominal,
+                            ripple_before=tmap.ripple)
+    out = TorqueMap(theta=tmap.theta, i_q=tmap.i_q, torque=np.outer(new_kq, tmap.i_q),
+                    rated_current=tmap.rated_current, kd=kd + kq * corr.kd_shift,
+                    design=tmap.design, method=tmap.method + " + 2D FEM iron correction",
+                    version=tmap.version, travel=tmap.travel,
+                    corrections=(*tmap.corrections, entry))
+    out.corrections[-1]["figures"].update(kt_after=out.kt_nominal, ripple_after=out.ripple)
+    return out
+
+
+def corrected_torque_map(design: ActuatorDesign, settings: FemSettings = FemSettings(),
+                         bh: BHCurve = BHCurve(), **map_options) -> TorqueMap:
+    """The 3D map (:func:`.field3d.torque_map`, ``map_options`` passed on) with the 2D FEM
+    correction applied: the default map of a design."""
+    from . import field3d
+
+    tmap = field3d.torque_map(design, **map_options)
+    return apply(tmap, correction(design, tmap.theta, settings, bh))
+
+
+def yoke_check(design: ActuatorDesign, settings: FemSettings = FemSettings(),
+               bh: BHCurve = BHCurve()) -> tuple[float, bool]:
+    """Peak flux density (T, element mean) in the yokes and whether it stays within
+    ``bh.flux_limit``."""
+    field_ = solve(design, iron=True, settings=settings, bh=bh)
+    return field_.yoke_peak, field_.yoke_peak <= bh.flux_limit

@@ -1,30 +1,38 @@
-"""Design optimisation of the actuator, paper eq. (6)-(10), with scipy.
+"""Design optimisation of the actuator with scipy: the paper's eq. (6)-(10), and the problem the
+sidestick actually poses (issue 14).
 
-Problem (eq. 6): ``min f(x)`` subject to ``g_i(x) <= 0`` and ``h_j(x) = 0``, with the weighted,
-normalised objective of eq. (7)-(8)
+Objectives (``Settings.objective``):
 
-    f(x) = gamma_1 f_1(x) / ||f_1|| + gamma_2 f_2(x) / ||f_2||,   gamma_1 + gamma_2 = 1,
+* ``paper``: eq. (6)-(10) as printed. ``min f(x)`` with the weighted, normalised objective of
+  eq. (7)-(8), ``f = gamma_1 f_1 / ||f_1|| + gamma_2 f_2 / ||f_2||``, ``f_1 = -T_m`` (eq. 9, the
+  torque at rated current) and ``f_2 = -eta`` (eq. 10 at the operating point's speed; the paper
+  writes ``f_2 = eta``, but an efficiency is meant to be maximised); ``||f_i||`` is ``|f_i|`` of
+  the base design. The rated current is a fixed current density (``paper_current_density``,
+  assumed: the paper gives none), so more copper always gives more torque and the optimum fills
+  the box. Eq. (3) is an equality (the stator arc spans L_box; ``fill_box_length``).
+* ``min-mass``: the lightest design that holds ``torque_spec`` for ``thermal_duration`` from the
+  hot soak (:mod:`.performance`: the current set by the 5-minute thermal limit, the magnets' Kt
+  as hot as they get), in the box (eq. 3 as an inequality).
+* ``max-torque-per-mass``: the largest 5-minute torque per kg, subject to the same.
 
-``f_1 = -T_m`` (eq. 9, the torque at rated current) and ``f_2 = -eta`` (eq. 10, the efficiency at
-the operating point's speed; the paper writes ``f_2 = eta``, but a minimised efficiency is
-meant to be maximised). ``||f_i||`` is ``|f_i|`` of the base design (the reference), so both
-terms are about 1.
+For the last two each candidate's rated current *is* its 5-minute current (the rated current
+density becomes ``i_5min / wire_area``), so the drive may ask for what the machine can hold.
 
-Variables x (continuous, scaled to [0, 1] inside): winding radius, winding thickness, magnet
-thickness, active length, wire cross-section (:data:`VARIABLES`). The pole pitch and the number
-of poles are discrete: each candidate (p, poles) satisfying eq. (2) exactly,
-``alpha_s = alpha_r + 2 travel``, is searched in turn. Constraints: the box of eq. (3) with
-``alpha_s = 2 arcsin(L_box / (2 r_f))`` as an equality (the stator arc spans the box length; set
-``fill_box_length=False`` to keep only ``<=``), ``r_f <= H_box``, the depth, the fill factor, the
-inner bore, the torque specification (3.2 N m at rated current), the 5-minute thermal check
-(140 degC winding, 165 degC magnets), and an optional mass limit; each is imposed with a relative
-margin of 1e-4 (:data:`MARGIN`) so that the result passes
-:meth:`~.design.ActuatorDesign.violations` and the limits of :mod:`.performance`.
+Variables: winding radius, winding thickness, magnet thickness, active length, wire cross-section
+(continuous, scaled to [0, 1] inside, :data:`VARIABLES`); pole pairs p (an integer in
+``pole_pairs``), the poles on the rotor arc (even) and the segments per pole (``segments``) are
+discrete: the stator arc is the rotor arc plus the travel each side rounded up to whole poles.
+Every (p, poles, segments) candidate is screened by one SLSQP run warm-started from the best point
+so far; the ``refine`` best are searched from ``starts`` Sobol multi-starts (DESIGN §3). Every
+constraint of :mod:`.performance` and of :meth:`~.design.ActuatorDesign.geometry_limits`, and an
+optional mass limit, is imposed with a relative margin of :data:`MARGIN`, so that the result
+passes :meth:`~.design.ActuatorDesign.violations` and the limits.
 
-Search (DESIGN §3): SLSQP from Sobol multi-starts on the fast closed form of
-:mod:`.closed_form`; the best candidates are then confirmed with the 3D model of :mod:`.field3d`,
-and where the 3D torque breaks a constraint the local search is rerun with the closed form's Kt
-scaled by the 3D/closed-form ratio (output space mapping) until the 3D model agrees.
+The search runs on the fast closed form of :mod:`.closed_form`; the best candidates are then
+confirmed with the 3D model of :mod:`.field3d` and, with ``fem``, its 2D FEM iron correction
+(:mod:`.fem`); where the confirmed torque breaks a constraint the local search is rerun with the
+closed form's Kt scaled by the confirmed/closed-form ratio (output space mapping) until they
+agree.
 """
 
 from __future__ import annotations
@@ -41,7 +49,10 @@ from scipy.optimize import minimize
 from scipy.stats import qmc
 
 from .design import DEG, ActuatorDesign
-from .performance import OperatingPoint, Performance, closed_form_kt, evaluate
+from .fem import FemSettings
+from .performance import (OperatingPoint, Performance, closed_form_kt, evaluate,
+                          five_minute_rating)
+from .thermal import ThermalNetwork
 from .torque_map import TorqueMap
 
 # name, lower bound, upper bound (SI: m, m^2)
@@ -49,33 +60,47 @@ VARIABLES = (
     ("winding_radius", 0.040, 0.150),
     ("winding_thickness", 0.002, 0.020),
     ("magnet_thickness", 0.001, 0.020),
-    ("active_length", 0.010, 0.058),
+    ("active_length", 0.005, 0.058),
     ("wire_area", 0.05e-6, 2.0e-6),
 )
 MARGIN = 1e-4  # relative margin kept on every constraint (SLSQP ends within ~1e-5 of them)
 CHORD_KEY = "box: stator chord 2 r_f sin(alpha_s/2) <= L_box (eq. 3)"
+LAYER_KEY = "end turns: winding thickness <= layer offset (crossing bundles clear)"
+OBJECTIVES = ("paper", "min-mass", "max-torque-per-mass")
 
 # the paper's Table 2, as printed
 TABLE2 = {"torque": 3.17, "mass": 0.95, "torque_per_mass": 3.65}
 
+Progress = Callable[..., None]  # progress(line, milestone=False, step=(done, total))
+
 
 @dataclass(frozen=True)
 class Settings:
-    """What the optimisation searches and how hard (the defaults are ``sidestick design
+    """What the optimisation solves, searches and how hard (the defaults are ``sidestick design
     optimize``'s)."""
 
-    weights: tuple[float, float] = (0.5, 0.5)  # gamma_1 (torque), gamma_2 (efficiency), eq. 8
-    starts: int = 8                  # Sobol starts per pole candidate
+    objective: str = "paper"         # one of OBJECTIVES
+    weights: tuple[float, float] = (0.5, 0.5)  # paper: gamma_1 (torque), gamma_2 (efficiency)
+    paper_current_density: float = 7.5e6  # A/m^2 peak, paper objective's rating (assumed)
+    starts: int = 8                  # Sobol starts per refined candidate
+    refine: int = 4                  # candidates refined from all starts after the screening
     seed: int = 0                    # Sobol scrambling
     maxiter: int = 100               # SLSQP iterations per start
-    pole_pairs: tuple[int, ...] = (12, 24, 36, 48)  # p of the virtual machine to try
+    pole_pairs: tuple[int, ...] = tuple(range(12, 49))  # p of the virtual machine to try
+    segments: tuple[int, ...] = (4, 8)  # Halbach segments per pole to try
+    min_rotor_arc: float = 30 * DEG  # rad, smallest alpha_r tried
     max_rotor_arc: float = 60 * DEG  # rad, largest alpha_r tried
-    fill_box_length: bool = True     # eq. 3 as an equality: the stator arc spans L_box
+    fill_box_length: bool | None = None  # eq. 3 as an equality; None: only for ``paper``
     max_mass: float | None = None    # kg, optional limit on the active mass
     confirm: int = 3                 # best candidates confirmed with the 3D model (0: none)
+    fem: bool = True                 # confirm with the 2D FEM iron correction too
+    # the coarse mesh: its Kt ratio agrees with the default mesh's to ~1e-4 (reference design)
+    fem_settings: FemSettings = field(default_factory=FemSettings.coarse)
     op: OperatingPoint = field(default_factory=OperatingPoint)
 
     def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective = {self.objective!r}: allowed {', '.join(OBJECTIVES)}")
         w = tuple(float(x) for x in self.weights)
         if len(w) != 2 or any(not math.isfinite(x) or x < 0 for x in w):
             raise ValueError(f"weights = {self.weights!r}: two non-negative numbers "
@@ -84,31 +109,48 @@ class Settings:
             raise ValueError(f"weights = {self.weights!r}: they must sum to 1 (paper eq. 8), "
                              f"they sum to {sum(w):g}")
         object.__setattr__(self, "weights", w)
-        for name in ("starts", "maxiter"):
+        for name in ("starts", "maxiter", "refine"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} = {v!r} must be a whole number >= 1")
+        pp = tuple(self.pole_pairs)
+        if not pp or any(not isinstance(p, int) or not 2 <= p <= 180 for p in pp):
+            raise ValueError(f"pole_pairs = {self.pole_pairs!r}: whole numbers from 2 to 180")
+        object.__setattr__(self, "pole_pairs", pp)
+        from .design import SEGMENTS_PER_POLE
+
+        if not self.segments or any(k not in SEGMENTS_PER_POLE for k in self.segments):
+            raise ValueError(f"segments = {self.segments!r}: each one of {SEGMENTS_PER_POLE}")
         if self.max_mass is not None and not (math.isfinite(self.max_mass)
                                               and self.max_mass > 0):
             raise ValueError(f"max_mass = {self.max_mass!r} kg must be > 0")
+        if not (math.isfinite(self.paper_current_density) and self.paper_current_density > 0):
+            raise ValueError(f"paper_current_density = {self.paper_current_density!r} A/m^2 "
+                             f"must be > 0")
+
+    @property
+    def fills_box_length(self) -> bool:
+        return self.objective == "paper" if self.fill_box_length is None else self.fill_box_length
 
 
 @dataclass
 class Candidate:
-    """The best start of one (p, poles) candidate."""
+    """The best start of one (p, poles, segments) candidate."""
 
     pole_pairs: int
     poles: int
+    segments: int
     objective: float = math.inf
     x: np.ndarray | None = None
     feasible_starts: int = 0
+    tried_starts: int = 0
     design: ActuatorDesign | None = None
     performance: Performance | None = None
 
     @property
     def label(self) -> str:
         arc = self.poles * 180 / self.pole_pairs
-        return f"p={self.pole_pairs}, {self.poles} poles ({arc:g} deg)"
+        return f"p={self.pole_pairs}, {self.poles} poles ({arc:g} deg), {self.segments} seg"
 
 
 @dataclass
@@ -117,23 +159,57 @@ class Result:
 
     design: ActuatorDesign
     closed_form: Performance           # of the optimum
-    model3d: Performance | None        # of the optimum, from its 3D map (None: not confirmed)
-    torque_map: TorqueMap              # 3D if confirmed, closed form otherwise
-    objective: float                   # eq. 7 under the model that confirmed it
-    kt_correction: float               # 3D / closed-form Kt applied in the last local search
+    model3d: Performance | None        # of the optimum, from its confirmed map (None: not)
+    torque_map: TorqueMap              # 3D (+ FEM) if confirmed, closed form otherwise
+    objective: float                   # under the model that confirmed it
+    kt_correction: float               # confirmed / closed-form Kt in the last local search
     settings: Settings
     candidates: list[Candidate]
     evaluations: int
     seconds: float
-    norms: tuple[float, float]         # ||f_1|| (N m), ||f_2||
+    norms: tuple[float, float]         # paper: ||f_1|| (N m), ||f_2||; else the base's figures
+    base: Performance | None = None    # the base design under the closed form, for comparison
+
+
+def rated(design: ActuatorDesign, settings: Settings,
+          network: ThermalNetwork | None = None) -> ActuatorDesign:
+    """The design with the rating its objective sets: the paper's fixed current density, or
+    the 5-minute thermal limit's current (``network``: the design's, if already built; the
+    rating does not change it)."""
+    if settings.objective == "paper":
+        return design.with_rating(settings.paper_current_density)
+    net = network or ThermalNetwork.of(design, settings.op.thermal)
+    i5, _ = five_minute_rating(design, 1.0, net, settings.op)
+    return design.with_rating(max(i5, 1e-9) / design.wire_area)
+
+
+def objective_value(perf: Performance, settings: Settings, norms: tuple[float, float]) -> float:
+    """The minimised objective of a performance (see the module)."""
+    if settings.objective == "paper":
+        g1, g2 = settings.weights
+        return -g1 * perf.torque / norms[0] - g2 * perf.efficiency / norms[1]
+    if settings.objective == "min-mass":
+        return perf.mass / norms[0]
+    return -(perf.five_minute_torque / perf.mass) / norms[1]
+
+
+def norms_of(base: ActuatorDesign, settings: Settings) -> tuple[float, float]:
+    """Normalisation: paper: ||f_1|| (N m) and ||f_2|| of the base design rated as the paper
+    objective rates it; else the base's mass (kg) and 5-minute torque per mass (N m/kg)."""
+    perf = evaluate(rated(base, settings), closed_form_kt(base), op=settings.op)
+    if settings.objective == "paper":
+        return perf.torque, perf.efficiency
+    return perf.mass, perf.five_minute_torque / perf.mass
 
 
 class _Problem:
-    """Objective and constraints of one (p, poles) candidate on the scaled variables."""
+    """Objective and constraints of one (p, poles, segments) candidate on the scaled
+    variables."""
 
-    def __init__(self, base: ActuatorDesign, p: int, poles: int, settings: Settings,
+    def __init__(self, base: ActuatorDesign, cand: "Candidate", settings: Settings,
                  norms: tuple[float, float], kt_scale: float = 1.0):
-        self.base = base.replace_unchecked(pole_pitch=math.pi / p, poles=poles)
+        self.base = base.replace_unchecked(pole_pitch=math.pi / cand.pole_pairs,
+                                           poles=cand.poles, segments_per_pole=cand.segments)
         self.s = settings
         self.norms = norms
         self.kt_scale = kt_scale
@@ -143,26 +219,31 @@ class _Problem:
         self._cache: dict[bytes, tuple[float, np.ndarray, np.ndarray]] = {}
 
     def design(self, u: np.ndarray) -> ActuatorDesign:
+        return self._rated(u)[0]
+
+    def _rated(self, u: np.ndarray) -> tuple[ActuatorDesign, ThermalNetwork]:
         x = self.lo + self.span * np.clip(u, 0.0, 1.0)
-        return self.base.replace_unchecked(**{v[0]: float(xi) for v, xi in zip(VARIABLES, x)})
+        d = self.base.replace_unchecked(**{v[0]: float(xi) for v, xi in zip(VARIABLES, x)})
+        # the crossing layers keep the base's offset per winding thickness (1: they just clear)
+        ratio = self.base.end_layer_offset / self.base.winding_thickness
+        d = d.replace_unchecked(end_layer_offset=ratio * d.winding_thickness)
+        net = ThermalNetwork.of(d, self.s.op.thermal)
+        return rated(d, self.s, net), net
 
     def performance(self, design: ActuatorDesign, kt: float | None = None, ripple: float = 0.0,
-                    model: str = "closed form") -> Performance:
+                    model: str = "closed form", network: ThermalNetwork | None = None
+                    ) -> Performance:
         kt = closed_form_kt(design) * self.kt_scale if kt is None else kt
-        return evaluate(design, kt, ripple, model, self.s.op)
-
-    def objective_of(self, perf: Performance) -> float:
-        g1, g2 = self.s.weights
-        return -g1 * perf.torque / self.norms[0] - g2 * perf.efficiency / self.norms[1]
+        return evaluate(design, kt, ripple, model, self.s.op, network)
 
     def constraints_of(self, design: ActuatorDesign, perf: Performance
                        ) -> tuple[np.ndarray, np.ndarray]:
+        fill = self.s.fills_box_length
         ineq = [lim.margin - MARGIN for k, lim in perf.limits.items()
-                if not (self.s.fill_box_length and k == CHORD_KEY)]
+                if not (fill and k == CHORD_KEY) and k != LAYER_KEY]  # held by construction
         if self.s.max_mass is not None:
             ineq.append((self.s.max_mass - design.mass) / self.s.max_mass - MARGIN)
-        eq = ([(design.box_length - design.chord) / design.box_length - MARGIN]
-              if self.s.fill_box_length else [])
+        eq = [(design.box_length - design.chord) / design.box_length - MARGIN] if fill else []
         return np.array(ineq), np.array(eq)
 
     def _eval(self, u: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -170,9 +251,9 @@ class _Problem:
         hit = self._cache.get(key)
         if hit is None:
             self.evaluations += 1
-            d = self.design(u)
-            perf = self.performance(d)
-            hit = (self.objective_of(perf), *self.constraints_of(d, perf))
+            d, net = self._rated(u)
+            perf = self.performance(d, network=net)
+            hit = (objective_value(perf, self.s, self.norms), *self.constraints_of(d, perf))
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = hit
@@ -181,7 +262,7 @@ class _Problem:
     def solve(self, u0: np.ndarray) -> tuple[np.ndarray, float, bool]:
         """SLSQP from u0, polished once more from where it stopped if that is infeasible."""
         cons = [{"type": "ineq", "fun": lambda u: self._eval(u)[1]}]
-        if self.s.fill_box_length:
+        if self.s.fills_box_length:
             cons.append({"type": "eq", "fun": lambda u: self._eval(u)[2]})
         u = u0
         for _ in range(2):
@@ -205,31 +286,28 @@ class _Problem:
                 and not d.violations() and self.performance(d).ok)
 
 
-def pole_candidates(base: ActuatorDesign, settings: Settings) -> list[tuple[int, int]]:
-    """(p, poles) pairs for which eq. (2) holds exactly (alpha_s = alpha_r + 2 travel) and the
-    box can hold the stator arc, with alpha_r <= max_rotor_arc."""
+def pole_candidates(base: ActuatorDesign, settings: Settings,
+                    segments: int | None = None) -> list[Candidate]:
+    """(p, poles, segments) candidates whose arcs fit: min_rotor_arc <= alpha_r <=
+    max_rotor_arc, alpha_s < 180 deg and, when eq. 3 fills the box length, a radius
+    r_f = L_box / (2 sin(alpha_s/2)) within H_box; with every segment count of the settings,
+    or only ``segments``."""
     out = []
     for p in settings.pole_pairs:
         for poles in range(2, 4 * p, 2):
             d = base.replace_unchecked(pole_pitch=math.pi / p, poles=poles)
-            if d.rotor_arc > settings.max_rotor_arc + 1e-12:
+            if d.rotor_arc > settings.max_rotor_arc + 1e-12 or d.stator_arc >= math.pi:
                 break
-            if abs(d.stator_arc - d.rotor_arc - 2 * d.travel) > 1e-9 or d.stator_arc >= math.pi:
-                continue
             r_f = d.box_length / (2 * math.sin(d.stator_arc / 2))
-            if settings.fill_box_length and r_f > d.box_height:
+            if (d.rotor_arc < settings.min_rotor_arc - 1e-12
+                    or settings.fills_box_length and r_f > d.box_height):
                 continue
-            out.append((p, poles))
+            out += [Candidate(p, poles, k) for k in
+                    (settings.segments if segments is None else (segments,))]
     if not out:
-        raise ValueError("no (pole pairs, poles) candidate satisfies alpha_s = alpha_r + 2 travel "
-                         "(eq. 2) within the box: widen pole_pairs or max_rotor_arc")
+        raise ValueError("no (pole pairs, poles) candidate fits the box: widen pole_pairs or "
+                         "max_rotor_arc")
     return out
-
-
-def norms_of(base: ActuatorDesign, op: OperatingPoint) -> tuple[float, float]:
-    """||f_1|| (N m) and ||f_2||: the base design's closed-form torque and efficiency."""
-    perf = evaluate(base, closed_form_kt(base), op=op)
-    return perf.torque, perf.efficiency
 
 
 def _sobol(n: int, seed: int) -> np.ndarray:
@@ -238,58 +316,113 @@ def _sobol(n: int, seed: int) -> np.ndarray:
         return qmc.Sobol(len(VARIABLES), scramble=True, seed=seed).random(n)
 
 
-def optimize(settings: Settings = Settings(), base: ActuatorDesign | None = None,
-             progress: Callable[[str, bool], None] | None = None) -> Result:
-    """Run the optimisation; ``base`` gives every figure that is not a variable (default: the
-    reference design); ``progress(line, milestone)`` receives the status after every start
-    (``milestone`` True at the end of a candidate, for each 3D check and at the end)."""
-    from . import field3d
+def confirmed_map(design: ActuatorDesign, settings: Settings) -> TorqueMap:
+    """The map the optimum is confirmed with: 3D, with the FEM correction when ``fem``."""
+    from . import fem, field3d
 
+    if settings.fem:
+        return fem.corrected_torque_map(design, settings.fem_settings)
+    return field3d.torque_map(design)
+
+
+def optimize(settings: Settings = Settings(), base: ActuatorDesign | None = None,
+             progress: Progress | None = None) -> Result:
+    """Run the optimisation; ``base`` gives every figure that is not a variable (default: the
+    reference design); ``progress(line, milestone, step=(done, total))`` receives the status
+    after every SLSQP run and 3D check (``milestone`` at the end of each phase)."""
     t0 = time.perf_counter()
     base = base or ActuatorDesign()
-    say = progress or (lambda msg, milestone=False: None)
-    norms = norms_of(base, settings.op)
-    pairs = pole_candidates(base, settings)
+    say = progress or (lambda *a, **k: None)
+    norms = norms_of(base, settings)
+    # screening at the most segments per pole (segments change only Kt, and more of them
+    # approach the ideal array: they never lose there); every count is searched in refinement
+    screened = pole_candidates(base, settings, max(settings.segments))
     starts = _sobol(settings.starts, settings.seed)
-    candidates, problems, evals = [], {}, 0
-    for ci, (p, poles) in enumerate(pairs):
-        prob = _Problem(base, p, poles, settings, norms)
-        problems[(p, poles)] = prob
-        cand = Candidate(p, poles)
-        for si, u0 in enumerate(starts):
-            u, f, ok = prob.solve(u0)
-            if ok:
-                cand.feasible_starts += 1
-                if f < cand.objective:
-                    cand.objective, cand.x = f, u
-            best = min((c.objective for c in candidates + [cand]), default=math.inf)
-            say(f"candidate {ci + 1}/{len(pairs)} ({cand.label}), start {si + 1}/{len(starts)}: "
-                f"best f = {best:.4f}, {evals + prob.evaluations} evaluations, "
-                f"{time.perf_counter() - t0:.1f} s", si + 1 == len(starts))
-        evals += prob.evaluations
+    lo = np.array([v[1] for v in VARIABLES])
+    span = np.array([v[2] - v[1] for v in VARIABLES])
+    base_u = np.clip((np.array([getattr(base, v[0]) for v in VARIABLES]) - lo) / span, 0, 1)
+    n_refine = min(settings.refine, len(screened))
+    total = (len(screened) + n_refine * len(settings.segments) * (len(starts) + 1)
+             + 2 * settings.confirm)
+    done, evals = 0, 0
+    cands: list[Candidate] = list(screened)
+    problems: dict[tuple[int, int, int], _Problem] = {}
+
+    def best_so_far() -> Candidate | None:
+        ok = [c for c in cands if c.x is not None]
+        return min(ok, key=lambda c: c.objective) if ok else None
+
+    def run(cand: Candidate, u0: np.ndarray) -> None:
+        nonlocal done, evals
+        key = (cand.pole_pairs, cand.poles, cand.segments)
+        prob = problems.setdefault(key, _Problem(base, cand, settings, norms))
+        before = prob.evaluations
+        u, f, ok = prob.solve(u0)
+        evals += prob.evaluations - before
+        cand.tried_starts += 1
+        if ok:
+            cand.feasible_starts += 1
+            if f < cand.objective:
+                cand.objective, cand.x = f, u
+        done += 1
+
+    for ci, cand in enumerate(screened):  # one run each, from the best point so far
+        best = best_so_far()
+        run(cand, best.x if best is not None else base_u)
+        best = best_so_far()
+        say(f"screening {ci + 1}/{len(screened)} ({cand.label}): best f = "
+            f"{best.objective if best else math.inf:.4f}, {evals} evaluations, "
+            f"{time.perf_counter() - t0:.1f} s", ci + 1 == len(screened), step=(done, total))
+    ranked = sorted((c for c in screened if c.x is not None), key=lambda c: c.objective)
+    if not ranked:
+        raise ValueError("no feasible design found in the screening: loosen the limits, widen "
+                         "pole_pairs or add starts")
+    refined = []
+    for top in ranked[:n_refine]:
+        for k in settings.segments:
+            if k == top.segments:
+                refined.append(top)
+            else:
+                refined.append(Candidate(top.pole_pairs, top.poles, k))
+                cands.append(refined[-1])
+    for ri, cand in enumerate(refined):  # every start, and the screening's point
+        seeds = [*starts] + ([] if cand.x is None else [cand.x])
+        if cand.x is None:
+            seeds.append(next(c.x for c in ranked if (c.pole_pairs, c.poles)
+                              == (cand.pole_pairs, cand.poles)))
+        for si, u0 in enumerate(seeds):
+            run(cand, u0)
+            best = best_so_far()
+            say(f"refining {ri + 1}/{len(refined)} ({cand.label}), start "
+                f"{si + 1}/{len(seeds)}: best f = {best.objective:.4f}, {evals} evaluations, "
+                f"{time.perf_counter() - t0:.1f} s",
+                si + 1 == len(seeds), step=(min(done, total), total))
+    for cand in cands:
         if cand.x is not None:
+            prob = problems[(cand.pole_pairs, cand.poles, cand.segments)]
             cand.design = prob.design(cand.x).checked()
             cand.performance = prob.performance(cand.design)
-        candidates.append(cand)
-    ranked = sorted((c for c in candidates if c.x is not None), key=lambda c: c.objective)
-    if not ranked:
-        raise ValueError("no feasible design found: loosen the limits or add starts")
+    ranked = sorted((c for c in cands if c.x is not None), key=lambda c: c.objective)
 
     confirmed: list[tuple[float, Candidate, ActuatorDesign, Performance, TorqueMap, float]] = []
     for cand in ranked[:settings.confirm]:
-        prob = problems[(cand.pole_pairs, cand.poles)]
+        prob = problems[(cand.pole_pairs, cand.poles, cand.segments)]
         u, scale = cand.x, 1.0
         for attempt in range(4):
             design = prob.design(u).checked()
+            tmap = confirmed_map(design, settings)
+            done += 1
             say(f"3D check of {cand.label} (attempt {attempt + 1}), "
-                f"{time.perf_counter() - t0:.1f} s", True)
-            tmap = field3d.torque_map(design)
+                f"{time.perf_counter() - t0:.1f} s", True, step=(min(done, total), total))
             perf3 = prob.performance(design, tmap.kt_nominal, tmap.ripple, tmap.method)
             if perf3.ok and (settings.max_mass is None or design.mass <= settings.max_mass):
-                confirmed.append((prob.objective_of(perf3), cand, design, perf3, tmap, scale))
+                confirmed.append((objective_value(perf3, settings, norms), cand, design, perf3,
+                                  tmap, scale))
+            ratio = tmap.kt_nominal / closed_form_kt(design)
+            if abs(ratio / scale - 1) < 2e-3:  # the search already ran on this model's Kt
                 break
-            scale = tmap.kt_nominal / closed_form_kt(design)
-            prob = _Problem(base, cand.pole_pairs, cand.poles, settings, norms, kt_scale=scale)
+            scale = ratio  # output space mapping, either way: rerun on the confirmed Kt
+            prob = _Problem(base, cand, settings, norms, kt_scale=scale)
             u, _, ok = prob.solve(u)
             evals += prob.evaluations
             if not ok:
@@ -304,78 +437,106 @@ def optimize(settings: Settings = Settings(), base: ActuatorDesign | None = None
         cand = ranked[0]
         design, perf_cf, perf3, scale, f = cand.design, cand.performance, None, 1.0, cand.objective
         tmap = TorqueMap.closed_form(design)
-    say(f"done: {cand.label}, f = {f:.4f}, {time.perf_counter() - t0:.1f} s", True)
+    say(f"done: {cand.label}, f = {f:.4f}, {time.perf_counter() - t0:.1f} s", True,
+        step=(total, total))
+    base_perf = evaluate(rated(base, settings), closed_form_kt(base), 0.0, "closed form",
+                         settings.op)
     return Result(design=design, closed_form=perf_cf, model3d=perf3, torque_map=tmap,
-                  objective=f, kt_correction=scale, settings=settings, candidates=candidates,
-                  evaluations=evals, seconds=time.perf_counter() - t0, norms=norms)
+                  objective=f, kt_correction=scale, settings=settings, candidates=cands,
+                  evaluations=evals, seconds=time.perf_counter() - t0, norms=norms,
+                  base=base_perf)
 
 
 def sweep(weights: list[float], settings: Settings = Settings(), base: ActuatorDesign | None = None,
-          progress: Callable[[str, bool], None] | None = None) -> list[Result]:
-    """Optima for gamma_1 in ``weights`` (gamma_2 = 1 - gamma_1), closed form only (no 3D
-    confirmation), for the torque/efficiency trade-off."""
+          progress: Progress | None = None) -> list[Result]:
+    """Paper objective: optima for gamma_1 in ``weights`` (gamma_2 = 1 - gamma_1), closed form
+    only (no 3D confirmation), for the torque/efficiency trade-off."""
     out = []
     for k, g in enumerate(weights):
-        def say(msg: str, milestone: bool = False, k: int = k, g: float = g) -> None:
+        def say(msg: str, milestone: bool = False, step=None, k: int = k, g: float = g) -> None:
             if progress is not None:
-                progress(f"sweep {k + 1}/{len(weights)} (gamma_1 = {g:g}): {msg}", milestone)
+                progress(f"sweep {k + 1}/{len(weights)} (gamma_1 = {g:g}): {msg}", milestone,
+                         step=step)
 
-        point = dataclasses.replace(settings, weights=(g, 1.0 - g), confirm=0)
+        point = dataclasses.replace(settings, objective="paper", weights=(g, 1.0 - g),
+                                    confirm=0)
         out.append(optimize(point, base, say))
     return out
 
 
 def summary(result: Result) -> str:
-    """The optimum next to the paper's Table 2, the candidates, and the figures assumed."""
+    """The optimum next to the paper's Table 2 (and the base design), the candidates, and the
+    figures assumed."""
     from ..experiments.report import table
     from .performance import report
 
-    d = result.design
+    d, s = result.design, result.settings
     cols = {"closed form": result.closed_form}
     if result.model3d is not None:
-        cols["3D"] = result.model3d
+        cols["3D + FEM" if s.fem else "3D"] = result.model3d
     ps = list(cols.values())
     t2 = TABLE2
+    what = {"paper": f"eq. 6-10 as printed, gamma = {s.weights}, rated at "
+                     f"{s.paper_current_density / 1e6:g} A/mm^2 (assumed)",
+            "min-mass": f"minimum mass holding {s.op.torque_spec:g} N m for "
+                        f"{s.op.thermal_duration / 60:g} min from the hot soak, in the box",
+            "max-torque-per-mass": f"maximum {s.op.thermal_duration / 60:g}-minute torque per "
+                                   f"mass, at least {s.op.torque_spec:g} N m, in the box"}
+    base_col = [] if result.base is None else [result.base]
     lines = [
-        f"optimum: p = {d.pole_pairs}, {d.poles} poles, alpha_r = {d.rotor_arc / DEG:g} deg, "
-        f"alpha_s = {d.stator_arc / DEG:g} deg; r_w = {d.winding_radius * 1e3:.2f} mm, "
-        f"winding {d.winding_thickness * 1e3:.2f} mm, magnets {d.magnet_thickness * 1e3:.2f} mm, "
-        f"L = {d.active_length * 1e3:.2f} mm, wire {d.wire_area * 1e6:.4f} mm^2, "
-        f"r_f = {d.outer_radius * 1e3:.2f} mm",
-        f"objective eq. 7 = {result.objective:.4f} with gamma = {result.settings.weights}, "
-        f"||f_1|| = {result.norms[0]:.4f} N m, ||f_2|| = {result.norms[1]:.4f} (reference "
-        f"design, closed form); 3D/closed-form Kt correction in the last local search "
-        f"{result.kt_correction:.4f}",
+        f"objective {s.objective}: {what[s.objective]}; rated current "
+        f"{'fixed current density' if s.objective == 'paper' else 'the 5-minute limit'}; "
+        f"eq. 3 {'equality (stator arc spans L_box)' if s.fills_box_length else 'inequality'}",
+        f"optimum: p = {d.pole_pairs}, {d.poles} poles, {d.segments_per_pole} segments per pole, "
+        f"alpha_r = {d.rotor_arc / DEG:g} deg, alpha_s = {d.stator_arc / DEG:g} deg; "
+        f"r_w = {d.winding_radius * 1e3:.2f} mm, winding {d.winding_thickness * 1e3:.2f} mm, "
+        f"magnets {d.magnet_thickness * 1e3:.2f} mm, L = {d.active_length * 1e3:.2f} mm, wire "
+        f"{d.wire_area * 1e6:.4f} mm^2, r_f = {d.outer_radius * 1e3:.2f} mm, depth "
+        f"{d.depth * 1e3:.2f} mm, rated {d.rated_current:.3f} A "
+        f"({d.rated_current_density / 1e6:.2f} A/mm^2)",
+        f"objective = {result.objective:.4f} under the confirming model, normalised by "
+        f"{result.norms[0]:.4g}, {result.norms[1]:.4g} (base design, closed form); "
+        f"confirmed/closed-form Kt in the last local search {result.kt_correction:.4f}",
         "variables (bounds): " + ", ".join(f"{n} [{lo:g}, {hi:g}]" for n, lo, hi in VARIABLES)
-        + f" (SI); every constraint imposed with a relative margin of {MARGIN:g}",
-        f"fixed, from the base design: rated current density {d.rated_current_density / 1e6:g} "
-        f"A/mm^2 peak (assumed), max fill factor {d.max_fill_factor:g} (assumed), gaps "
-        f"{d.gap * 1e3:g} mm, yokes {d.yoke_thickness * 1e3:g} mm, {d.turns_per_phase} turns per "
-        f"phase, {d.segments_per_pole} segments per pole, remanence {d.materials.remanence:g} T",
+        + f" (SI); pole pairs {min(s.pole_pairs)}-{max(s.pole_pairs)} (integer), segments per "
+        f"pole {s.segments}; every constraint imposed with a relative margin of {MARGIN:g}",
+        f"fixed, from the base design: gaps {d.gap * 1e3:g} mm, yokes "
+        f"{d.yoke_thickness * 1e3:g} mm, {d.turns_per_phase} turns per phase, end extension "
+        f"{d.end_extension * 1e3:g} mm, end layers offset by the winding thickness x "
+        f"{d.end_layer_offset / d.winding_thickness:g}, max fill factor {d.max_fill_factor:g} "
+        f"(assumed), remanence {d.materials.remanence:g} T",
         "",
-        table(["figure", "unit", "paper Table 2", *(f"this optimum, {k}" for k in cols)],
-              [["torque", "N m", f"{t2['torque']:.2f}", *(f"{p.torque:.3f}" for p in ps)],
-               ["mass", "kg", f"{t2['mass']:.2f}", *(f"{p.mass:.3f}" for p in ps)],
-               ["torque per mass", "N m/kg",
+        table(["figure", "unit", "paper Table 2", *(f"this optimum, {k}" for k in cols),
+               *(["base design, closed form"] if base_col else [])],
+              [["torque at rated current", "N m", f"{t2['torque']:.2f}",
+                *(f"{p.torque:.3f}" for p in ps + base_col)],
+               [f"torque for {s.op.thermal_duration / 60:g} min, hot", "N m", "-",
+                *(f"{p.five_minute_torque:.3f}" for p in ps + base_col)],
+               ["mass", "kg", f"{t2['mass']:.2f}", *(f"{p.mass:.3f}" for p in ps + base_col)],
+               ["torque per mass (at rated current)", "N m/kg",
                 f"{t2['torque_per_mass']:.2f} as printed ({t2['torque'] / t2['mass']:.2f} = "
                 f"3.17/0.95: the table is inconsistent)",
-                *(f"{p.torque_per_mass:.3f}" for p in ps)]]),
+                *(f"{p.torque_per_mass:.3f}" for p in ps + base_col)],
+               [f"{s.op.thermal_duration / 60:g}-minute torque per mass", "N m/kg", "-",
+                *(f"{p.five_minute_torque / p.mass:.3f}" for p in ps + base_col)]]),
         "",
-        report(cols, result.settings.op),
+        report(cols, s.op),
         "",
-        table(["candidate", "feasible starts", "best f (closed form)", "torque N m", "eta",
-               "mass kg"],
-              [[c.label, f"{c.feasible_starts}/{result.settings.starts}",
+        table(["candidate (refined ones: every start)", "feasible runs", "best f (closed form)",
+               "rated torque N m", "5-min torque N m", "mass kg"],
+              [[c.label, f"{c.feasible_starts}/{c.tried_starts}",
                 f"{c.objective:.4f}" if c.x is not None else "-",
                 f"{c.performance.torque:.3f}" if c.performance else "-",
-                f"{c.performance.efficiency:.4f}" if c.performance else "-",
-                f"{c.design.mass:.3f}" if c.design else "-"] for c in result.candidates]),
+                f"{c.performance.five_minute_torque:.3f}" if c.performance else "-",
+                f"{c.design.mass:.3f}" if c.design else "-"]
+               for c in sorted(result.candidates, key=lambda c: c.objective)[:12]]),
+        f"(the 12 best of {len(result.candidates)} candidates)",
         "",
-        f"{result.evaluations} closed-form evaluations in {result.seconds:.1f} s "
-        f"(SLSQP from {result.settings.starts} Sobol starts per candidate, seed "
-        f"{result.settings.seed}; the optimum confirmed with "
-        f"{'the 3D model' if result.model3d is not None else 'the closed form only'})",
+        f"{result.evaluations} closed-form evaluations in {result.seconds:.1f} s (SLSQP: one "
+        f"warm-started run per candidate, then {s.starts} Sobol starts for the {s.refine} best, "
+        f"seed {s.seed}; the optimum confirmed with "
+        f"{'the 3D model' + (' and the FEM correction' if s.fem else '') if result.model3d is not None else 'the closed form only'})",
     ]
-    if result.settings.max_mass is not None:
-        lines.append(f"mass limit {result.settings.max_mass:g} kg")
+    if s.max_mass is not None:
+        lines.append(f"mass limit {s.max_mass:g} kg")
     return "\n".join(lines)

@@ -1,21 +1,30 @@
 """Performance of an actuator design: torque, mass, Joule losses, efficiency (paper eq. 10), the
-5-minute thermal check and the box check (paper eq. 3, with the design's other geometric
-limits from :meth:`~.design.ActuatorDesign.geometry_limits`).
+5-minute thermal limit and the box check (paper eq. 3, with the design's other geometric limits
+from :meth:`~.design.ActuatorDesign.geometry_limits`).
 
 The torque constant comes from whichever model the caller trusts (the closed form inside the
-optimiser, the 3D map to confirm); every figure the results rest on is a field of
-:class:`OperatingPoint`, printed next to them.
+optimiser, the 3D map, with its FEM correction, to confirm); every figure the results rest on is
+a field of :class:`OperatingPoint` (with its :class:`~.thermal.ThermalParameters`), printed next
+to them.
 
 Efficiency, eq. (10): ``eta = P_em / (P_em + P_joule)`` with ``P_em = T_m * Omega`` (the paper's
 "T_m . gamma" is the torque times the speed) at rated current and the stated speed, and
 ``P_joule = (3/2) R i^2`` (peak phase current, amplitude-invariant dq). Eddy losses are
 neglected, as in the paper (electrical frequency < 10 Hz at 100 deg/s).
 
-Thermal check: the torque ``thermal_torque`` held for ``thermal_duration`` with no cooling
-(adiabatic winding, heat capacity of its copper and epoxy), the resistance rising with the
-temperature: ``C dT/dt = (3/2) R20 (1 + a (T - 20)) i^2``, solved exactly. The magnets have no
-losses of their own (ironless winding, eddy currents neglected); their temperature is bounded
-by the winding's (the worst case of a perfect thermal contact), checked against 165 degC.
+Heat (paper §2.2: 3.2 N m for at most 5 minutes; epoxy 140 degC, magnets 165 degC), with the
+two-node network of :mod:`.thermal` from a hot soak (every node and the ambient at
+``start_temperature``) and the copper's R(T):
+
+* the thermal check: the current for ``thermal_torque`` held ``thermal_duration``, the magnets'
+  remanence (and so Kt) taken at their temperature at the end (the structure node; a fixed
+  point), and the winding's and magnets' temperatures then;
+* the 5-minute limit: the hottest current for which both stay under their limits after
+  ``thermal_duration``, and the torque it gives with the magnets as hot as they then are.
+
+Voltage: at the 5-minute current and the specified speed the phase needs
+``R(T_max) i + k_e Omega`` (``k_e = (2/3) Kt``, amplitude-invariant dq; the inductive drop
+``p Omega L i`` is neglected: an ironless winding's L is small), at most ``V_bus / sqrt(3)``.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ from typing import NamedTuple
 from ..params import _f, describe
 from .closed_form import remanence
 from .design import DEG, ActuatorDesign
+from .thermal import ThermalNetwork, ThermalParameters
 
 
 @dataclass(frozen=True)
@@ -34,25 +44,34 @@ class OperatingPoint:
     """The figures behind the performance figures (name, value, unit, source: see ``rows``)."""
 
     speed: float = _f(100 * DEG, "rad/s", "paper",
-                      "speed of the efficiency eq. 10: the specified maximum, 100 deg/s")
+                      "speed of the efficiency eq. 10 and of the voltage check: 100 deg/s")
     winding_temperature: float = _f(20.0, "degC", "assumed",
                                     "winding temperature for R in the Joule losses of eq. 10")
     torque_spec: float = _f(3.2, "N m", "paper", "required torque per actuator (eq. 1)")
     thermal_torque: float = _f(3.2, "N m", "paper", "torque held in the thermal check")
     thermal_duration: float = _f(300.0, "s", "paper", "3.2 N m for at most 5 minutes")
     start_temperature: float = _f(55.0, "degC", "assumed",
-                                  "winding and magnets at the start of the thermal check "
-                                  "(hot cockpit); also the magnet temperature for Kt there")
+                                  "hot soak at the start of the thermal check: winding, "
+                                  "structure, magnets and ambient (hot cockpit)")
+    bus_voltage: float = _f(28.0, "V", "design", "aircraft DC bus (voltage check)")
+    thermal: ThermalParameters = field(default_factory=ThermalParameters)
 
     def __post_init__(self) -> None:
-        for name in ("speed", "torque_spec", "thermal_torque", "thermal_duration"):
+        for name in ("speed", "torque_spec", "thermal_torque", "thermal_duration",
+                     "bus_voltage"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"operating point: {name} = {v!r} must be a finite positive "
                                  f"number")
+        for name in ("winding_temperature", "start_temperature"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and -60.0 <= v <= 130.0):
+                raise ValueError(f"operating point: {name} = {v!r} degC is out of range: "
+                                 f"allowed -60 to 130 degC")
 
     def rows(self) -> list[dict]:
-        return describe(self, "operating_point.")
+        return [r for r in describe(self, "operating_point.")
+                if r["name"] != "operating_point.thermal"] + self.thermal.rows()
 
 
 class Limit(NamedTuple):
@@ -79,18 +98,22 @@ class Performance:
     """Figures of one design under one torque model (SI units; temperatures in degC)."""
 
     model: str                     # where kt came from
-    kt: float                      # N m/A, mean over the travel at rated current
+    kt: float                      # N m/A, mean over the travel at rated current, 20 degC
     ripple: float                  # half peak-to-peak of Kt over the travel / mean
     rated_current: float           # A, peak
     torque: float                  # N m at rated current
-    mass: float                    # kg, active parts
+    mass: float                    # kg, active parts (rotor and winding)
     resistance: float              # ohm per phase at op.winding_temperature
     joule_loss: float              # W at rated current
     em_power: float                # W, torque * speed
     efficiency: float              # eq. (10)
     thermal_current: float         # A, peak, for op.thermal_torque (hot magnets)
-    winding_end_temperature: float  # degC after op.thermal_duration, adiabatic
-    magnet_temperature_bound: float  # degC, <= the winding's
+    winding_end_temperature: float  # degC after op.thermal_duration at thermal_current
+    magnet_end_temperature: float  # degC, the structure node then (the winding's bounds it)
+    five_minute_current: float     # A, peak: the hottest within both limits
+    five_minute_torque: float      # N m at five_minute_current, magnets as hot as then
+    voltage: float                 # V, phase, at five_minute_current, op.speed, winding limit
+    network: ThermalNetwork | None = None
     limits: dict[str, Limit] = field(default_factory=dict)
 
     @property
@@ -108,43 +131,76 @@ class Performance:
                 f"{lim.unit}" for name, lim in self.limits.items() if not lim.ok]
 
 
-def adiabatic_temperature(design: ActuatorDesign, current: float, duration: float,
-                          start: float) -> float:
-    """Winding temperature (degC) after ``duration`` (s) at peak phase current ``current`` (A)
-    from ``start`` (degC), no cooling, resistance rising with temperature."""
-    a = design.materials.copper_tempco
-    rate = 1.5 * design.phase_resistance(20.0) * current ** 2 / design.winding_heat_capacity
-    u0 = 1 + a * (start - 20.0)
-    return 20.0 + (u0 * math.exp(min(a * rate * duration, 50.0)) - 1) / a  # capped: no overflow
+def hot_kt_factor(design: ActuatorDesign, magnet_temperature: float) -> float:
+    """Kt at the magnet temperature (degC) over Kt at 20 degC: the remanence ratio."""
+    return remanence(design, magnet_temperature) / remanence(design, 20.0)
+
+
+def thermal_check(design: ActuatorDesign, kt: float, network: ThermalNetwork,
+                  op: OperatingPoint = OperatingPoint()) -> tuple[float, float, float]:
+    """Current (A) for ``op.thermal_torque`` held ``op.thermal_duration`` from the hot soak,
+    with Kt at the magnets' temperature at the end (a fixed point: the magnets warm, Kt falls,
+    the current rises), and the winding's and magnets' temperatures (degC) then."""
+    t0 = op.start_temperature
+    current, magnets = op.thermal_torque / (kt * hot_kt_factor(design, t0)), t0
+    winding = t0
+    for _ in range(50):
+        winding, new = network.response(op.thermal_duration, (t0, t0), t0, current=current)
+        current = op.thermal_torque / (kt * hot_kt_factor(design, new))
+        if abs(new - magnets) < 1e-6:
+            break
+        magnets = new
+    return current, winding, magnets
+
+
+def five_minute_rating(design: ActuatorDesign, kt: float, network: ThermalNetwork,
+                       op: OperatingPoint = OperatingPoint()) -> tuple[float, float]:
+    """The hottest current (A) within the winding's and magnets' limits after
+    ``op.thermal_duration`` from the hot soak, and the torque (N m) it then gives."""
+    m = design.materials
+    t0 = op.start_temperature
+    i5 = network.hottest_current(op.thermal_duration, t0, m.winding_max_temperature,
+                                 m.magnet_max_temperature)
+    _, magnets = network.response(op.thermal_duration, (t0, t0), t0, current=i5)
+    return i5, kt * hot_kt_factor(design, magnets) * i5
 
 
 def evaluate(design: ActuatorDesign, kt: float, ripple: float = 0.0, model: str = "",
-             op: OperatingPoint = OperatingPoint()) -> Performance:
-    """Performance of ``design`` whose torque constant (N m/A at 20 degC magnets) is ``kt``."""
+             op: OperatingPoint = OperatingPoint(), network: ThermalNetwork | None = None
+             ) -> Performance:
+    """Performance of ``design`` whose torque constant (N m/A at 20 degC magnets) is ``kt``
+    (``network``: the design's thermal network under ``op.thermal``, if already built)."""
     i = design.rated_current
     torque = kt * i
     r = design.phase_resistance(op.winding_temperature)
     joule = 1.5 * r * i ** 2
     p_em = torque * op.speed
-    hot = remanence(design, op.start_temperature) / remanence(design, 20.0)
-    i_th = op.thermal_torque / (kt * hot)
-    t_end = adiabatic_temperature(design, i_th, op.thermal_duration, op.start_temperature)
+    net = network or ThermalNetwork.of(design, op.thermal)
+    i_th, t_wind, t_mag = thermal_check(design, kt, net, op)
+    i5, t5 = five_minute_rating(design, kt, net, op)
     m = design.materials
+    volts = (design.phase_resistance(m.winding_max_temperature) * i5
+             + 2 / 3 * kt * op.speed)
     limits = {
         "torque at rated current (Table 1)": Limit(torque, op.torque_spec, "N m", upper=False),
+        f"torque held {op.thermal_duration / 60:g} min from the hot soak (2.2)": Limit(
+            t5, op.torque_spec, "N m", upper=False),
         "thermal-check current <= rated": Limit(i_th, i, "A"),
-        "winding temperature after the thermal check": Limit(t_end, m.winding_max_temperature,
+        "winding temperature after the thermal check": Limit(t_wind, m.winding_max_temperature,
                                                              "degC"),
-        "magnet temperature bound (demagnetisation)": Limit(t_end, m.magnet_max_temperature,
+        "magnet temperature after the thermal check": Limit(t_mag, m.magnet_max_temperature,
                                                             "degC"),
+        "phase voltage at the 5-minute current, max speed": Limit(
+            volts, op.bus_voltage / math.sqrt(3), "V"),
     }
     limits.update({k: Limit(v, lim, "" if "fill" in k else "m")
                    for k, (v, lim) in design.geometry_limits().items()})
     return Performance(model=model, kt=kt, ripple=ripple, rated_current=i, torque=torque,
                        mass=design.mass, resistance=r, joule_loss=joule, em_power=p_em,
                        efficiency=p_em / (p_em + joule), thermal_current=i_th,
-                       winding_end_temperature=t_end, magnet_temperature_bound=t_end,
-                       limits=limits)
+                       winding_end_temperature=t_wind, magnet_end_temperature=t_mag,
+                       five_minute_current=i5, five_minute_torque=t5, voltage=volts,
+                       network=net, limits=limits)
 
 
 def closed_form_kt(design: ActuatorDesign) -> float:
@@ -184,8 +240,15 @@ def report(perfs: dict[str, Performance], op: OperatingPoint = OperatingPoint())
                                                                   for p in ps],
         [f"current for {op.thermal_torque:g} N m (hot)", "A"] + [f"{p.thermal_current:.3f}"
                                                                  for p in ps],
-        [f"winding after {op.thermal_duration / 60:g} min", "degC"]
+        [f"winding after {op.thermal_duration / 60:g} min at it", "degC"]
         + [f"{p.winding_end_temperature:.1f}" for p in ps],
+        [f"magnets after {op.thermal_duration / 60:g} min at it", "degC"]
+        + [f"{p.magnet_end_temperature:.1f}" for p in ps],
+        [f"{op.thermal_duration / 60:g}-minute current (140/165 degC limits)", "A"]
+        + [f"{p.five_minute_current:.3f}" for p in ps],
+        [f"{op.thermal_duration / 60:g}-minute torque (hot)", "N m"]
+        + [f"{p.five_minute_torque:.3f}" for p in ps],
+        ["phase voltage at it, max speed", "V"] + [f"{p.voltage:.2f}" for p in ps],
     ]
     out = [table(["figure", "unit", *names], rows), ""]
     lim_rows = []
@@ -195,4 +258,7 @@ def report(perfs: dict[str, Performance], op: OperatingPoint = OperatingPoint())
                                   for p in ps])
     out += [table(["limit (value / limit)", *names], lim_rows), ""]
     out += ["Figures these results assume:", assumptions_table(op.rows())]
+    if ps[0].network is not None:
+        out += ["", "Thermal network of the first column's design:",
+                assumptions_table(ps[0].network.rows())]
     return "\n".join(out)

@@ -104,3 +104,29 @@ def tradeoff(weights: Sequence[float], torque: Sequence[float], efficiency: Sequ
     ax.set_title("Torque / efficiency trade-off (closed-form optima)")
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def fem_section(section, path: str | Path) -> Path:
+    """|B| over the FEM half section (element means, T), the yokes' peak marked."""
+    plt = _pyplot()
+    x, y = section.points * 1e3
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    tpc = ax.tripcolor(x, y, section.triangles.T, facecolors=section.element_b, cmap="viridis",
+                       vmin=0.0, vmax=max(2.4, float(section.element_b.max())))
+    fig.colorbar(tpc, ax=ax, label="|B| (T), element mean")
+    if section.iron:
+        r, psi = section.yoke_peak_at
+        ax.plot(r * 1e3 * np.cos(psi), r * 1e3 * np.sin(psi), "r+", ms=12,
+                label=f"yoke peak {section.yoke_peak:.2f} T")
+        ax.legend(loc="upper left", fontsize=8)
+    d = section.design
+    kind = "FeCo yokes, magnet mu_r %.2f" % section.magnet_mu_r if section.iron else "all air"
+    ax.set_title(f"2D FEM half section (psi >= 0), {kind}: p = {d.pole_pairs}, {d.poles} poles, "
+                 f"{d.segments_per_pole} segments per pole")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_aspect("equal")
+    r_in, r_out = d.bore_radius * 1e3 - 5, d.outer_radius * 1e3 + 5
+    ax.set_xlim(r_in * np.cos(d.rotor_arc / 2 + 5 * DEG), r_out)
+    ax.set_ylim(-1, r_out * np.sin(d.rotor_arc / 2 + 5 * DEG))
+    return _save(fig, path)

@@ -141,8 +141,6 @@ def rotor_mass_properties(design: ActuatorDesign) -> MassProperties:
 
 def rotor_heat_capacity(design: ActuatorDesign) -> float:
     """Heat capacity of the moving parts (magnets, yokes, carrier), J/K."""
-    m = design.materials
-    parts = rotor_parts(design)
-    return (parts["magnets"].mass * m.magnet_specific_heat
-            + parts["yokes"].mass * m.yoke_specific_heat
-            + parts["carrier"].mass * design.carrier.specific_heat)
+    m, masses = design.materials, design.masses
+    return (masses["magnets"] * m.magnet_specific_heat + masses["yokes"] * m.yoke_specific_heat
+            + masses["carrier"] * design.carrier.specific_heat)

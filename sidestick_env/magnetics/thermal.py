@@ -87,16 +87,41 @@ def _expm_and_integral(a11: float, a12: float, a21: float, a22: float, t: float
     l1, l2 = (tr + root) / 2, (tr - root) / 2
 
     def integral(lam: float) -> float:
-        return t if lam == 0.0 else math.expm1(lam * t) / lam
+        return t if lam == 0.0 else math.expm1(min(lam * t, 700.0)) / lam
 
-    out = []
-    for f1, f2 in ((math.exp(l1 * t), math.exp(l2 * t)), (integral(l1), integral(l2))):
+    out = []  # exponents capped at 700: a runaway current gives a huge, finite temperature
+    for f1, f2 in ((math.exp(min(l1 * t, 700.0)), math.exp(min(l2 * t, 700.0))),
+                   (integral(l1), integral(l2))):
         # f(A) = (f(l1) (A - l2 I) - f(l2) (A - l1 I)) / (l1 - l2)
         c1, c2 = f1 / (l1 - l2), f2 / (l1 - l2)
         out.append((c1 * (a11 - l2) - c2 * (a11 - l1), (c1 - c2) * a12,
                     (c1 - c2) * a21, c1 * (a22 - l2) - c2 * (a22 - l1)))
     del det
     return out[0], out[1]
+
+
+def _secant_root(f, lo: float, f_lo: float, x: float, tol: float = 1e-12) -> float:
+    """Root of the increasing ``f`` above ``lo`` (f(lo) < 0): secant steps from x, falling
+    back to bisection inside the bracket found."""
+    fx = f(x)
+    while fx < 0:  # find the bracket's upper end
+        lo, f_lo, x = x, fx, 2 * x
+        fx = f(x)
+    hi, f_hi = x, fx
+    a, fa, b, fb = lo, f_lo, hi, f_hi
+    for _ in range(100):
+        c = b - fb * (b - a) / (fb - fa) if fb != fa else (lo + hi) / 2
+        if not lo < c < hi:
+            c = (lo + hi) / 2
+        fc = f(c)
+        if fc < 0:
+            lo = c
+        else:
+            hi = c
+        a, fa, b, fb = b, fb, c, fc
+        if hi - lo <= tol * hi or abs(fc) < 1e-10:
+            break
+    return c if abs(fc) < 1e-10 else lo
 
 
 @dataclass(frozen=True)
@@ -191,34 +216,33 @@ class ThermalNetwork:
         node and the ambient), the winding stays at or below ``winding_limit`` and the structure
         (the magnets' estimate) at or below ``magnet_limit`` (degC) after ``duration`` (s).
 
-        The winding is the hottest node and both temperatures rise with the current, so the
-        limit is where the first of them reaches its bound (bisection on i^2 after a bracket
-        from the constant-resistance answer)."""
+        Both temperatures rise monotonically with the current; each limit's current is the
+        root of ``T(i^2) = limit`` by the secant method from the constant-resistance answer
+        (the rise is linear in the power without R(T)), kept inside a bracket."""
+        key = (duration, start, winding_limit, magnet_limit)
+        memo = self.__dict__.setdefault("_hottest", {})  # the network is frozen: memoise
+        if key not in memo:
+            memo[key] = self._hottest_current(*key)
+        return memo[key]
+
+    def _hottest_current(self, duration: float, start: float, winding_limit: float,
+                         magnet_limit: float) -> float:
         if winding_limit <= start or magnet_limit <= start:
             return 0.0
+        unit = self.response(duration, (0.0, 0.0), 0.0, power=1.0)  # K per W, no R(T)
+        loss = 1.5 * self.resistance_20 * (1 + self.copper_tempco * (start - 20.0))
+        best = math.inf
+        for node, limit in ((0, winding_limit), (1, magnet_limit)):
+            if not math.isfinite(limit) or unit[node] <= 0:
+                continue
 
-        def over(current: float) -> float:
-            w, s = self.response(duration, (start, start), start, current=current)
-            return max(w - winding_limit, s - magnet_limit)
+            def excess(i2: float, node: int = node, limit: float = limit) -> float:
+                return self.response(duration, (start, start), start,
+                                     current=math.sqrt(i2))[node] - limit
 
-        # bracket: without R(T) the rise is linear in the power
-        unit_w, unit_s = self.response(duration, (0.0, 0.0), 0.0, power=1.0)
-        p = min((winding_limit - start) / unit_w, (magnet_limit - start) / unit_s
-                if unit_s > 0 else math.inf)
-        i_hi = math.sqrt(p / (1.5 * self.resistance_20 * (1 + self.copper_tempco
-                                                          * (start - 20.0))))
-        i_lo = 0.0
-        while over(i_hi) < 0:  # a negative tempco would put it above; widen then
-            i_lo, i_hi = i_hi, 2 * i_hi
-        for _ in range(60):
-            mid = math.sqrt((i_lo ** 2 + i_hi ** 2) / 2)
-            if over(mid) > 0:
-                i_hi = mid
-            else:
-                i_lo = mid
-            if i_hi - i_lo < 1e-9 * i_hi:
-                break
-        return i_lo
+            x1 = (limit - start) / unit[node] / loss  # i^2 without R(T)
+            best = min(best, _secant_root(excess, 0.0, excess(0.0), x1))
+        return math.sqrt(best)
 
     def rows(self) -> list[dict]:
         """The network's constants and what made them, as figure rows."""

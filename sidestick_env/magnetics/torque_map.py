@@ -60,6 +60,7 @@ class TorqueMap:
     method: str = ""
     version: str = ""
     travel: float = 15 * DEG
+    corrections: tuple = ()  # what was applied to the model's torque: method and figures each
     _fast: tuple = field(init=False, repr=False)
     _kq: list = field(init=False, repr=False)
     lookup: Any = field(init=False, repr=False)
@@ -88,6 +89,10 @@ class TorqueMap:
         object.__setattr__(self, "i_q", i_q)
         object.__setattr__(self, "torque", torque)
         object.__setattr__(self, "kd", kd)
+        if not isinstance(self.corrections, (tuple, list)) or not all(
+                isinstance(c, dict) for c in self.corrections):
+            raise ValueError("torque map: corrections must be a list of objects")
+        object.__setattr__(self, "corrections", tuple(self.corrections))
         object.__setattr__(self, "_fast", (
             float(theta[0]), 1.0 / float(theta[1] - theta[0]), theta.size - 2,
             float(i_q[0]), 1.0 / float(i_q[1] - i_q[0]), i_q.size - 2, torque.tolist()))
@@ -160,6 +165,12 @@ class TorqueMap:
         kt = self.kt(self._travel_grid())
         return float((kt.max() - kt.min()) / 2 / kt.mean())
 
+    @property
+    def kq(self) -> np.ndarray:
+        """Torque per ampere of i_q at each theta, N m/A (the map is linear in i_q when it
+        comes from an ironless winding; otherwise at the largest i_q)."""
+        return self.torque[:, -1] / self.i_q[-1]
+
     def actuator_design(self) -> ActuatorDesign | None:
         return None if self.design is None else ActuatorDesign.from_dict(dict(self.design))
 
@@ -212,12 +223,13 @@ class TorqueMap:
             "kt_nominal": self.kt_nominal,
             "ripple": self.ripple,
             "design": self.design,
+            "corrections": list(self.corrections),
             "theta": self.theta.tolist(),
             "i_q": self.i_q.tolist(),
             "torque": self.torque.tolist(),
             "kd": None if self.kd is None else self.kd.tolist(),
         }
-        text = json.dumps(payload, indent=1)
+        text = json.dumps(payload, indent=1, default=jsonfile.jsonable)
         # one line per list of numbers (a matrix: one line per row): the file stays small
         text = re.sub(r"\[\s+([-+0-9.eE,\s]+?)\s+\]",
                       lambda m: "[" + re.sub(r"\s+", "", m.group(1)) + "]", text)
@@ -238,6 +250,7 @@ class TorqueMap:
                        rated_current=float(data["rated_current"]), kd=data.get("kd"),
                        design=data.get("design"), method=data.get("method", ""),
                        version=data.get("code_version", ""),
-                       travel=float(data.get("travel", 15 * DEG)))
+                       travel=float(data.get("travel", 15 * DEG)),
+                       corrections=data.get("corrections") or ())
         except (TypeError, ValueError) as exc:
             raise ValueError(f"torque map file {path}: {exc}") from None
