@@ -94,7 +94,7 @@ def test_3d_torque_converges_and_end_turns_count(reference):
 
 
 def test_reference_3d_map_rated_torque_ripple_symmetry(map3d, reference):
-    """The 3D map: at least 3.2 N m at rated current (the 5-minute current), ripple from the
+    """The 3D map: at least 3.2 N m at rated current, ripple from the
     arc's ends, and mirror-symmetric about the centre (the alternating end-turn layers give
     phases A and B the same end turns)."""
     tm = map3d
@@ -154,9 +154,8 @@ def test_performance_of_the_reference(map3d, reference):
                                   * perf.rated_current ** 2))
     rise = perf.winding_end_temperature - op.start_temperature
     assert 20 < rise < 80  # DESIGN §3: about 40 K in 5 minutes at 3.2 N m
-    # the rated current is the 5-minute limit (rounded down): the winding would reach 140 degC
-    assert perf.five_minute_current == pytest.approx(reference.rated_current, rel=0.01)
-    assert perf.five_minute_current >= reference.rated_current
+    # rated for the requirement: enough for 3.2 N m hot for 5 minutes, within the 5-minute limit
+    assert perf.thermal_current <= reference.rated_current <= perf.five_minute_current
     assert perf.five_minute_torque >= 3.2
     w, _ = perf.network.response(op.thermal_duration, (op.start_temperature,) * 2,
                                  op.start_temperature, current=perf.five_minute_current)

@@ -143,8 +143,9 @@ class ActuatorDesign:
     wire_area: float = 0.39e-6         # m^2, copper cross-section of one conductor
     max_fill_factor: float = 0.55      # copper / winding cross-section (assumed)
     min_segment_width: float = 0.0015  # m, narrowest magnet segment (assumed: brittle SmCo)
-    rated_current_density: float = 14.5e6  # A/m^2 peak, the 5-minute rating: the reference's
-    #                                    5-minute thermal limit from the hot soak, rounded down
+    rated_current_density: float = 10.5e6  # A/m^2 peak, the drive's rating: the reference's
+    #                                    current for 3.2 N m held 5 min from the hot soak (3.94 A)
+    #                                    plus 4 %, rounded; within its 5-minute limit (5.68 A)
     materials: Materials = field(default_factory=Materials)
     carrier: Carrier = field(default_factory=Carrier)
 
