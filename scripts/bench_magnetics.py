@@ -1,16 +1,20 @@
-"""Benchmark: the magnetics' three speed goals (issue 4), each against its goal.
+"""Benchmark: the magnetics' speed goals (issues 4 and 14), each against its goal.
 
 * a 3D torque map of the reference design (``field3d.torque_map``), median of repeats: < 5 s;
+* the 2D FEM correction of the map (``fem.correction``: two solves, air and iron), default mesh
+  and the coarse one the optimiser and the tests use, median of repeats: < 5 s;
 * one closed-form evaluation (``closed_form.torque`` at one angle and current), median of
-  blocks: < 100 us; also the optimiser's inner evaluation (closed-form Kt over the travel and the
-  performance figures) for reference;
-* the default optimisation (``sidestick design optimize`` without writing files), once: < 60 s.
+  blocks: < 100 us; also the optimiser's inner evaluation (closed-form Kt, thermal rating and
+  every performance figure) and one 1 ms step of the thermal network, for reference;
+* each objective's default optimisation (``sidestick design optimize --objective ...`` without
+  writing files), once: < 60 s.
 
-``--checks`` also prints the accuracy figures behind the model: Cuboid against CylinderSegment
-and the closed form on a full ring, getFT against the Lorentz quadrature on a coil, and the 3D
-phase torque against a filament model.
+``--checks`` also prints the accuracy figures behind the models: Cuboid against CylinderSegment
+and the closed form on a full ring, getFT against the Lorentz quadrature on a coil, the 3D phase
+torque against a filament model, the 3D quadrature doubled, the end turns' share, the FEM at
+mu_r = 1 against the closed form and its mesh convergence.
 
-    python scripts/bench_magnetics.py [--repeats 3] [--checks]
+    python scripts/bench_magnetics.py [--repeats 3] [--checks] [--objectives paper min-mass ...]
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ import time
 import numpy as np
 
 from sidestick_env import paths
-from sidestick_env.magnetics import ActuatorDesign, closed_form, field3d, optimize, performance
+from sidestick_env.magnetics import (ActuatorDesign, closed_form, fem, field3d, optimize,
+                                     performance, thermal)
 
 
 def median_seconds(fn, repeats: int, calls: int = 1) -> float:
@@ -93,42 +98,86 @@ def checks(d: ActuatorDesign) -> None:
               f"filaments (3 x 4 per band) {fil:.5f} N m/A ({100 * (fil / grid[k] - 1):+.3f} %)")
     nq = field3d.torque_map(d, quad=field3d.Quadrature(end_windings=False))
     full = field3d.torque_map(d)
-    print(f"  end windings: Kt {full.kt_nominal:.4f} N m/A with, {nq.kt_nominal:.4f} without "
-          f"({100 * (nq.kt_nominal / full.kt_nominal - 1):+.2f} %)")
+    t0 = time.perf_counter()
+    fine = field3d.torque_map(d, quad=field3d.Quadrature().finer())
+    t_fine = time.perf_counter() - t0
+    print(f"  end turns as built: Kt {full.kt_nominal:.4f} N m/A with, {nq.kt_nominal:.4f} with "
+          f"the straight parts only ({100 * (nq.kt_nominal / full.kt_nominal - 1):+.2f} %)")
+    print(f"  3D quadrature doubled: Kt {fine.kt_nominal:.5f} vs {full.kt_nominal:.5f} N m/A "
+          f"({fine.kt_nominal / full.kt_nominal - 1:+.1e}), ripple +-{100 * fine.ripple:.3f} vs "
+          f"+-{100 * full.ripple:.3f} % ({t_fine:.1f} s)")
+    r = np.array([d.winding_radii[0], d.winding_radius, d.winding_radii[1]])
+    for k in (4, 8):
+        dk = d.replace_unchecked(segments_per_pole=k)
+        sec = fem.solve(dk, iron=False, magnet_mu_r=1.0, periodic=True)
+        rel = sec.fundamental(r) / closed_form.radial_field(dk, r) - 1
+        print(f"  FEM, full ring, mu_r = 1, no iron, {k} segments per pole: fundamental / closed "
+              f"form - 1 = {', '.join(f'{x:+.1e}' for x in rel)} (inner edge, middle, outer edge)")
+    theta = full.theta
+    for name, st in (("coarse", fem.FemSettings.coarse()), ("default", fem.FemSettings()),
+                     ("fine", fem.FemSettings(per_segment=12, radial_step=0.25e-3,
+                                              air_elements=10, outer_growth=1.03))):
+        corr = fem.correction(d, theta, st)
+        f = corr.figures
+        print(f"  FEM {name} mesh ({f['elements']} elements, {corr.seconds:.2f} s): Kt ratio "
+              f"{f['kt_ratio']:.5f}, 2D ripple +-{100 * f['ripple_2d_air']:.3f} % (air) -> "
+              f"+-{100 * f['ripple_2d_iron']:.3f} % (iron), yoke peak "
+              f"{f['yoke_local_peak']:.3f} T (local), {f['yoke_flux_density']:.3f} T through the "
+              f"thickness")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--checks", action="store_true", help="also print the accuracy checks")
+    ap.add_argument("--objectives", nargs="*", default=list(optimize.OBJECTIVES),
+                    choices=optimize.OBJECTIVES, help="optimisations to time (default: all)")
     args = ap.parse_args()
     d = ActuatorDesign.load(paths.REFERENCE_DESIGN)
 
     field3d.torque_map(d)  # warm up imports and caches
     t_map = median_seconds(lambda: field3d.torque_map(d), args.repeats)
     tm = field3d.torque_map(d)
+    fem.correction(d, tm.theta, fem.FemSettings.coarse())
+    t_fem = median_seconds(lambda: fem.correction(d, tm.theta), args.repeats)
+    t_fem_c = median_seconds(lambda: fem.correction(d, tm.theta, fem.FemSettings.coarse()),
+                             args.repeats)
+    corrected = fem.apply(tm, fem.correction(d, tm.theta))
     i = d.rated_current
     closed_form.torque(d, 0.1, i)
     t_cf = median_seconds(lambda: closed_form.torque(d, 0.1, i), 15, 200)
     t_kt = median_seconds(lambda: closed_form.torque(d, np.linspace(-0.26, 0.26, 121), i), 15, 100)
-    t_inner = median_seconds(lambda: performance.evaluate(d, performance.closed_form_kt(d)), 15,
-                             200)
-    t0 = time.perf_counter()
-    result = optimize.optimize(optimize.Settings())
-    t_opt = time.perf_counter() - t0
+    settings = optimize.Settings(objective="min-mass")
+    norms = optimize.norms_of(d, settings)
+    prob = optimize._Problem(d, optimize.Candidate(24, 6, 4), settings, norms)
+    us = np.random.default_rng(0).uniform(size=(200, len(optimize.VARIABLES)))
+    it = iter(np.tile(us, (40, 1)))
+    t_inner = median_seconds(lambda: prob._eval(next(it)), 15, 200)
+    state = thermal.ThermalState(thermal.ThermalNetwork.of(d), 55.0)
+    t_step = median_seconds(lambda: state.step_current(4.0, 1e-3), 15, 2000)
 
-    print(f"reference design: 3D map Kt {tm.kt_nominal:.4f} N m/A, rated torque "
-          f"{tm.rated_torque:.4f} N m, ripple +-{100 * tm.ripple:.3f} %")
+    print(f"reference design: 3D map Kt {tm.kt_nominal:.4f} N m/A, ripple +-{100 * tm.ripple:.3f} "
+          f"%; with the FEM correction Kt {corrected.kt_nominal:.4f} N m/A, ripple "
+          f"+-{100 * corrected.ripple:.3f} %, rated torque {corrected.rated_torque:.4f} N m")
     print(line("3D torque map of the reference design (161 angles)", t_map, 5.0))
+    print(line("FEM correction, default mesh (air + iron solves)", t_fem, 5.0))
+    print(f"{'  FEM correction, coarse mesh (optimiser, tests)':<58} {t_fem_c:10.3f} s")
     print(line("one closed-form evaluation (torque at one angle)", t_cf, 100e-6, "us"))
     print(f"{'  closed-form torque at 121 angles (one call)':<58} {t_kt * 1e6:10.1f} us")
-    print(f"{'  optimiser inner evaluation (Kt over travel + figures)':<58} "
+    print(f"{'  optimiser inner evaluation (min-mass: rating + figures)':<58} "
           f"{t_inner * 1e6:10.1f} us")
-    print(line("default optimisation (8 candidates x 8 starts, 3D confirm)", t_opt, 60.0))
-    p = result.model3d or result.closed_form
-    print(f"  optimum: p = {result.design.pole_pairs}, {result.design.poles} poles, torque "
-          f"{p.torque:.3f} N m, efficiency {p.efficiency:.4f}, mass {result.design.mass:.3f} kg, "
-          f"{result.evaluations} closed-form evaluations")
+    print(f"{'  thermal network, one 1 ms step at a current':<58} {t_step * 1e6:10.3f} us")
+    for objective in args.objectives:
+        t0 = time.perf_counter()
+        result = optimize.optimize(optimize.Settings(objective=objective))
+        t_opt = time.perf_counter() - t0
+        print(line(f"default optimisation, --objective {objective}", t_opt, 60.0))
+        p, r = result.model3d or result.closed_form, result.design
+        print(f"  optimum: p = {r.pole_pairs}, {r.poles} poles, {r.segments_per_pole} segments, "
+              f"rated torque {p.torque:.3f} N m, 5-minute torque {p.five_minute_torque:.3f} N m, "
+              f"efficiency {p.efficiency:.4f}, mass {r.mass:.3f} kg, "
+              f"{len(result.candidates)} candidates, {result.evaluations} closed-form "
+              f"evaluations")
     if args.checks:
         checks(d)
 

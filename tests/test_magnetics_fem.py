@@ -52,7 +52,7 @@ def test_iron_raises_kt_and_cuts_the_ripple_and_mu_r_costs_torque(reference, cor
     arc-end ripple at least threefold; mu_r = 1.05 alone costs Kt."""
     f = correction.figures
     print(f"\n2D: Kt x {f['kt_ratio']:.4f}, ripple +-{100 * f['ripple_2d_air']:.2f} % -> "
-          f"+-{100 * f['ripple_2d_iron']:.2f} %, yoke peak {f['yoke_peak_flux_density']:.3f} T")
+          f"+-{100 * f['ripple_2d_iron']:.2f} %, yoke {f['yoke_flux_density']:.3f} T through its thickness, local peak {f['yoke_local_peak']:.3f} T")
     assert f["kt_ratio"] > 1.0
     assert f["ripple_2d_iron"] < f["ripple_2d_air"] / 3
     mu_only = fem.solve(reference, iron=False, settings=COARSE)
@@ -64,12 +64,15 @@ def test_iron_raises_kt_and_cuts_the_ripple_and_mu_r_costs_torque(reference, cor
 
 
 def test_saturation_check_flags_a_too_thin_yoke(reference):
-    """The reference's 2 mm yokes stay under the B-H curve's 2.1 T limit; 0.5 mm ones do not."""
+    """The flux density through a yoke's thickness (mesh-converged, unlike a local peak): the
+    reference's 2 mm yokes stay under the 2.1 T knee; 1 mm ones do not."""
     peak, ok = fem.yoke_check(reference, COARSE)
-    thin_peak, thin_ok = fem.yoke_check(reference.replace_unchecked(yoke_thickness=0.0005),
+    thin_peak, thin_ok = fem.yoke_check(reference.replace_unchecked(yoke_thickness=0.001),
                                         COARSE)
-    print(f"\nyoke peak: {peak:.3f} T at 2 mm, {thin_peak:.3f} T at 0.5 mm")
+    print(f"\nflux density through the yokes: {peak:.3f} T at 2 mm, {thin_peak:.3f} T at 1 mm")
     assert ok and not thin_ok and thin_peak > peak
+    fine = fem.solve(reference, settings=fem.FemSettings())
+    assert fine.yoke_flux == pytest.approx(peak, rel=0.01)  # converged with the mesh
 
 
 def test_the_map_applies_and_records_the_correction(reference, correction, tmp_path):

@@ -101,28 +101,6 @@ def design_lines(design: ActuatorDesign) -> list[str]:
     ]
 
 
-def fem_lines(tmap) -> list[str]:
-    """The FEM correction's figures, as the map records them."""
-    out = []
-    for c in tmap.corrections:
-        f = c["figures"]
-        flag = "SATURATED: thicken the yokes" if f["yoke_saturated"] else "within"
-        out += [
-            f"FEM correction (2D, {f['elements']} P2 elements, {f['newton_iterations']} Newton "
-            f"iterations, {f['seconds']:.2f} s): Kt x {f['kt_ratio']:.4f} (2D Kt "
-            f"{f['kt_2d_air']:.4f} with everything as air, {f['kt_2d_iron']:.4f} with the FeCo "
-            f"yokes and magnet mu_r {f['magnet_mu_r']:g}); 2D ripple +-"
-            f"{100 * f['ripple_2d_air']:.2f} % -> +-{100 * f['ripple_2d_iron']:.2f} %",
-            f"  map: Kt {f['kt_before']:.4f} -> {f['kt_after']:.4f} N m/A, ripple +-"
-            f"{100 * f['ripple_before']:.2f} % -> +-{100 * f['ripple_after']:.2f} %",
-            f"  yoke peak flux density {f['yoke_peak_flux_density']:.3f} T (element mean, at "
-            f"r = {f['yoke_peak_at_r_psi'][0] * 1e3:.1f} mm, psi = "
-            f"{f['yoke_peak_at_r_psi'][1] / DEG:.2f} deg): {flag} the {f['yoke_flux_limit']:g} "
-            f"T limit",
-        ]
-    return out
-
-
 def thermal_lines(design: ActuatorDesign, perf) -> list[str]:
     """Steady state and time constants of the design's thermal network."""
     net = perf.network
@@ -163,8 +141,9 @@ def cmd_map(args: argparse.Namespace) -> int:
         print(line)
     print(f"torque map by {tmap.method}: {tmap.theta.size} angles over "
           f"+-{tmap.theta[-1] / DEG:g} deg x {tmap.i_q.size} currents, in {seconds:.2f} s")
-    for line in fem_lines(tmap):
-        print(line)
+    for entry in tmap.corrections:
+        for line in fem.correction_lines(entry):
+            print(line)
     print(f"Kt {tmap.kt_nominal:.4f} N m/A (mean over +-{design.travel / DEG:g} deg at rated "
           f"current {tmap.rated_current:.3f} A), rated torque {tmap.rated_torque:.4f} N m "
           f"({100 * (tmap.rated_torque / spec - 1):+.2f} % from {spec:g} N m), ripple "

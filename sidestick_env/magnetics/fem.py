@@ -59,8 +59,8 @@ class BHCurve:
         (0.0, 0.8, 1.45, 1.8, 2.02, 2.12, 2.19, 2.25, 2.29, 2.32, 2.37, 2.45), "T", "assumed",
         "B of the curve's points (49Co-49Fe-2V, typical)")
     flux_limit: float = _f(2.1, "T", "assumed",
-                           "yoke saturation check: the knee, beyond which the differential "
-                           "mu_r falls below ~100")
+                           "yoke saturation check on the flux through a yoke's thickness: the "
+                           "knee, beyond which the differential mu_r falls below ~100")
 
     def __post_init__(self) -> None:
         h, b = np.asarray(self.field_strength), np.asarray(self.flux_density)
@@ -185,8 +185,10 @@ class SectionField:
     periodic: bool
     psi: np.ndarray
     q: np.ndarray
-    yoke_peak: float                  # T, largest element-mean |B| in the yokes (0: no iron)
-    yoke_peak_at: tuple[float, float]  # (r m, psi rad) of that element
+    yoke_flux: float                  # T, largest flux through a yoke's thickness / thickness
+    yoke_flux_at: tuple[str, float]   # (which yoke, psi rad) of it
+    yoke_peak: float                  # T, largest element-mean |B| in the yokes (0: no iron);
+    yoke_peak_at: tuple[float, float]  # (r m, psi rad) of it: local, grows as the mesh refines
     newton_iterations: int
     dofs: int
     elements: int
@@ -277,18 +279,44 @@ def _symmetric_solve(matrix, rhs: np.ndarray) -> np.ndarray:
     return lu.solve(rhs)
 
 
-def _winding_profile(design: ActuatorDesign, tensor, mesh, basis, a: np.ndarray, rr: np.ndarray,
-                     pp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _vertex_grid(tensor, rr: np.ndarray, pp: np.ndarray) -> np.ndarray:
+    """The tensor mesh's vertex at (angle index j, radius index i), shape (len(pp), len(rr))."""
+    order = np.lexsort((tensor.p[0], tensor.p[1]))  # by angle, then radius
+    return order.reshape(pp.size, rr.size)
+
+
+def _index(rr: np.ndarray, x: float) -> int:
+    return int(np.argmin(np.abs(rr - x)))
+
+
+def _yoke_flux(design: ActuatorDesign, grid: np.ndarray, nodal: np.ndarray, a: np.ndarray,
+               rr: np.ndarray, pp: np.ndarray) -> tuple[float, tuple[str, float]]:
+    """The largest flux density carried along a yoke, averaged over its thickness: the flux
+    between its faces on each angular mesh line over the arc, ``|A(r_out) - A(r_in)|``, per
+    unit length and thickness (T); and which yoke and psi (rad). Unlike a local peak it
+    converges with the mesh: it is what saturates a yoke that is too thin."""
+    d = design
+    on_arc = pp <= d.rotor_arc / 2 + 1e-12
+    best, where = 0.0, ("", math.nan)
+    for name, (r1, r2) in (("inner", (d.bore_radius, d.inner_magnet_radii[0])),
+                           ("outer", (d.outer_magnet_radii[1], d.outer_radius))):
+        if r2 - r1 <= 0:
+            continue
+        flux = np.abs(a[nodal[grid[:, _index(rr, r2)]]] - a[nodal[grid[:, _index(rr, r1)]]])
+        b = np.where(on_arc, flux / (r2 - r1), 0.0)
+        k = int(np.argmax(b))
+        if b[k] > best:
+            best, where = float(b[k]), (name, float(pp[k]))
+    return best, where
+
+
+def _winding_profile(design: ActuatorDesign, grid: np.ndarray, mesh, basis, a: np.ndarray,
+                     rr: np.ndarray, pp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``Q(psi_j) = ∫ r A dr`` across the winding on every angular mesh line psi_j: the mesh's
     radial edges lie on those lines and A is quadratic along each (P2), so Simpson's rule on
     r A (cubic) is exact edge by edge."""
     r1, r2 = design.winding_radii
-    i1, i2 = (int(np.argmin(np.abs(rr - x))) for x in (r1, r2))
-    n_r = rr.size
-    vertex = np.arange(n_r * pp.size)
-    # the tensor mesh's vertex of (radius index i, angle index j)
-    order = np.lexsort((tensor.p[0], tensor.p[1]))  # by angle, then radius
-    grid = vertex[order].reshape(pp.size, n_r)       # [j, i] -> vertex
+    i1, i2 = _index(rr, r1), _index(rr, r2)
     nodal = basis.nodal_dofs[0]
     edge_of = {}
     for e, (u, v) in enumerate(mesh.facets.T):
@@ -379,7 +407,10 @@ def solve(design: ActuatorDesign, iron: bool = True, magnet_mu_r: float | None =
         if not yoke.any():  # linear: one solve is exact
             break
 
-    q_psi, q = _winding_profile(d, tensor, mesh, basis, a, rr, pp)
+    grid = _vertex_grid(tensor, rr, pp)
+    q_psi, q = _winding_profile(d, grid, mesh, basis, a, rr, pp)
+    flux, flux_at = (_yoke_flux(d, grid, basis.nodal_dofs[0], a, rr, pp) if iron
+                     else (0.0, ("", math.nan)))
     peak, at = 0.0, (math.nan, math.nan)
     bmean = np.sqrt(ga[0] ** 2 + ga[1] ** 2).mean(axis=1)
     if iron:
@@ -391,7 +422,8 @@ def solve(design: ActuatorDesign, iron: bool = True, magnet_mu_r: float | None =
         return basis.probes(np.array([r * np.cos(psi), r * np.sin(psi)])) @ a
 
     return SectionField(design=d, iron=iron, magnet_mu_r=mu_r, periodic=periodic, psi=q_psi, q=q,
-                        yoke_peak=peak, yoke_peak_at=at, newton_iterations=iterations,
+                        yoke_flux=flux, yoke_flux_at=flux_at, yoke_peak=peak,
+                        yoke_peak_at=at, newton_iterations=iterations,
                         dofs=basis.N, elements=mesh.t.shape[1],
                         seconds=time.perf_counter() - t0, a_at=a_at, points=mesh.p,
                         triangles=mesh.t, element_b=bmean)
@@ -442,10 +474,12 @@ class Correction:
         return {"kt_2d_air": kt_air, "kt_2d_iron": kt_iron, "kt_ratio": kt_iron / kt_air,
                 "ripple_2d_air": rip_air, "ripple_2d_iron": rip_iron,
                 "magnet_mu_r": self.iron.magnet_mu_r,
-                "yoke_peak_flux_density": self.iron.yoke_peak,
-                "yoke_peak_at_r_psi": list(self.iron.yoke_peak_at),
+                "yoke_flux_density": self.iron.yoke_flux,
+                "yoke_flux_at_yoke_psi": list(self.iron.yoke_flux_at),
+                "yoke_local_peak": self.iron.yoke_peak,
+                "yoke_local_peak_at_r_psi": list(self.iron.yoke_peak_at),
                 "yoke_flux_limit": self.bh.flux_limit,
-                "yoke_saturated": bool(self.iron.yoke_peak > self.bh.flux_limit),
+                "yoke_saturated": bool(self.iron.yoke_flux > self.bh.flux_limit),
                 "newton_iterations": self.iron.newton_iterations,
                 "elements": int(self.iron.elements), "dofs": int(self.iron.dofs),
                 "seconds": self.seconds}
@@ -508,9 +542,29 @@ def corrected_torque_map(design: ActuatorDesign, settings: FemSettings = FemSett
     return apply(tmap, correction(design, tmap.theta, settings, bh))
 
 
+def correction_lines(entry: dict) -> list[str]:
+    """The figures of a correction entry (as a torque map records it), as text lines."""
+    f = entry["figures"]
+    flag = "SATURATED: thicken the yokes" if f["yoke_saturated"] else "within"
+    return [
+        f"FEM correction (2D, {f['elements']} P2 elements, {f['newton_iterations']} Newton "
+        f"iterations, {f['seconds']:.2f} s): Kt x {f['kt_ratio']:.4f} (2D Kt "
+        f"{f['kt_2d_air']:.4f} with everything as air, {f['kt_2d_iron']:.4f} with the FeCo "
+        f"yokes and magnet mu_r {f['magnet_mu_r']:g}); 2D ripple +-"
+        f"{100 * f['ripple_2d_air']:.2f} % -> +-{100 * f['ripple_2d_iron']:.2f} %",
+        f"  map: Kt {f['kt_before']:.4f} -> {f['kt_after']:.4f} N m/A, ripple +-"
+        f"{100 * f['ripple_before']:.2f} % -> +-{100 * f['ripple_after']:.2f} %",
+        f"  yokes: {f['yoke_flux_density']:.3f} T through the {f['yoke_flux_at_yoke_psi'][0]} "
+        f"yoke's thickness at psi = {f['yoke_flux_at_yoke_psi'][1] / DEG:.2f} deg, {flag} the "
+        f"{f['yoke_flux_limit']:g} T limit; local peak {f['yoke_local_peak']:.2f} T (element "
+        f"mean at r = {f['yoke_local_peak_at_r_psi'][0] * 1e3:.1f} mm, psi = "
+        f"{f['yoke_local_peak_at_r_psi'][1] / DEG:.2f} deg; it grows as the mesh refines)",
+    ]
+
+
 def yoke_check(design: ActuatorDesign, settings: FemSettings = FemSettings(),
                bh: BHCurve = BHCurve()) -> tuple[float, bool]:
-    """Peak flux density (T, element mean) in the yokes and whether it stays within
-    ``bh.flux_limit``."""
+    """The largest flux density a yoke carries through its thickness (T) and whether it stays
+    within ``bh.flux_limit``."""
     field_ = solve(design, iron=True, settings=settings, bh=bh)
-    return field_.yoke_peak, field_.yoke_peak <= bh.flux_limit
+    return field_.yoke_flux, field_.yoke_flux <= bh.flux_limit

@@ -30,7 +30,8 @@ passes :meth:`~.design.ActuatorDesign.violations` and the limits.
 
 The search runs on the fast closed form of :mod:`.closed_form`; the best candidates are then
 confirmed with the 3D model of :mod:`.field3d` and, with ``fem``, its 2D FEM iron correction
-(:mod:`.fem`); where the confirmed torque breaks a constraint the local search is rerun with the
+(:mod:`.fem`; where it finds the yokes saturated, beyond ``BHCurve.flux_limit`` through their
+thickness, they are thickened in proportion and the local search reruns); where the confirmed torque breaks a constraint the local search is rerun with the
 closed form's Kt scaled by the confirmed/closed-form ratio (output space mapping) until they
 agree.
 """
@@ -408,21 +409,28 @@ def optimize(settings: Settings = Settings(), base: ActuatorDesign | None = None
     for cand in ranked[:settings.confirm]:
         prob = problems[(cand.pole_pairs, cand.poles, cand.segments)]
         u, scale = cand.x, 1.0
-        for attempt in range(4):
+        yoke_base = base
+        for attempt in range(6):
             design = prob.design(u).checked()
             tmap = confirmed_map(design, settings)
             done += 1
             say(f"3D check of {cand.label} (attempt {attempt + 1}), "
                 f"{time.perf_counter() - t0:.1f} s", True, step=(min(done, total), total))
             perf3 = prob.performance(design, tmap.kt_nominal, tmap.ripple, tmap.method)
-            if perf3.ok and (settings.max_mass is None or design.mass <= settings.max_mass):
+            yoke = max((c["figures"]["yoke_flux_density"] / c["figures"]["yoke_flux_limit"]
+                        for c in tmap.corrections), default=0.0)
+            if (perf3.ok and yoke <= 1.0
+                    and (settings.max_mass is None or design.mass <= settings.max_mass)):
                 confirmed.append((objective_value(perf3, settings, norms), cand, design, perf3,
                                   tmap, scale))
             ratio = tmap.kt_nominal / closed_form_kt(design)
-            if abs(ratio / scale - 1) < 2e-3:  # the search already ran on this model's Kt
+            if yoke > 1.0:  # saturated: thicken the yokes (flux ~ 1/thickness), search again
+                yoke_base = yoke_base.replace_unchecked(
+                    yoke_thickness=design.yoke_thickness * yoke / 0.97)
+            elif abs(ratio / scale - 1) < 2e-3:  # the search already ran on this model's Kt
                 break
             scale = ratio  # output space mapping, either way: rerun on the confirmed Kt
-            prob = _Problem(base, cand, settings, norms, kt_scale=scale)
+            prob = _Problem(yoke_base, cand, settings, norms, kt_scale=scale)
             u, _, ok = prob.solve(u)
             evals += prob.evaluations
             if not ok:
@@ -468,6 +476,7 @@ def summary(result: Result) -> str:
     """The optimum next to the paper's Table 2 (and the base design), the candidates, and the
     figures assumed."""
     from ..experiments.report import table
+    from .fem import correction_lines
     from .performance import report
 
     d, s = result.design, result.settings
@@ -519,6 +528,7 @@ def summary(result: Result) -> str:
                 *(f"{p.torque_per_mass:.3f}" for p in ps + base_col)],
                [f"{s.op.thermal_duration / 60:g}-minute torque per mass", "N m/kg", "-",
                 *(f"{p.five_minute_torque / p.mass:.3f}" for p in ps + base_col)]]),
+        *(line for c in result.torque_map.corrections for line in correction_lines(c)),
         "",
         report(cols, s.op),
         "",

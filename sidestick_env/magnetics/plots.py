@@ -117,7 +117,8 @@ def fem_section(section, path: str | Path) -> Path:
     if section.iron:
         r, psi = section.yoke_peak_at
         ax.plot(r * 1e3 * np.cos(psi), r * 1e3 * np.sin(psi), "r+", ms=12,
-                label=f"yoke peak {section.yoke_peak:.2f} T")
+                label=f"local peak {section.yoke_peak:.2f} T; through the yoke's thickness "
+                      f"{section.yoke_flux:.2f} T at most")
         ax.legend(loc="upper left", fontsize=8)
     d = section.design
     kind = "FeCo yokes, magnet mu_r %.2f" % section.magnet_mu_r if section.iron else "all air"
