@@ -26,8 +26,7 @@ import time
 import numpy as np
 
 from sidestick_env import paths
-from sidestick_env.magnetics import (ActuatorDesign, closed_form, fem, field3d, optimize,
-                                     performance, thermal)
+from sidestick_env.magnetics import ActuatorDesign, closed_form, fem, field3d, optimize, thermal
 
 
 def median_seconds(fn, repeats: int, calls: int = 1) -> float:

@@ -272,7 +272,7 @@ def _set_material(**fields):
     (_set(carrier={"mass": 1.0}), "carrier must be an object"),
     (_set(turns_per_phase=400), "fill factor"),
     (_set(poles="six"), "poles = 'six' must be a whole number"),
-    (_set_material(remanence=0.0), r"materials\.remanence = 0\.0 must be"),
+    (_set_material(remanence=0.0), r"materials\.remanence = 0\.0 must be a finite positive"),
     (_set(materials={"flux": 1.0}), "materials must be an object"),
     (_set(rotor=1), r"unknown field\(s\) \['rotor'\]"),
 ])

@@ -52,7 +52,8 @@ def test_iron_raises_kt_and_cuts_the_ripple_and_mu_r_costs_torque(reference, cor
     arc-end ripple at least threefold; mu_r = 1.05 alone costs Kt."""
     f = correction.figures
     print(f"\n2D: Kt x {f['kt_ratio']:.4f}, ripple +-{100 * f['ripple_2d_air']:.2f} % -> "
-          f"+-{100 * f['ripple_2d_iron']:.2f} %, yoke {f['yoke_flux_density']:.3f} T through its thickness, local peak {f['yoke_local_peak']:.3f} T")
+          f"+-{100 * f['ripple_2d_iron']:.2f} %, yoke {f['yoke_flux_density']:.3f} T through its "
+          f"thickness, local peak {f['yoke_local_peak']:.3f} T")
     assert f["kt_ratio"] > 1.0
     assert f["ripple_2d_iron"] < f["ripple_2d_air"] / 3
     mu_only = fem.solve(reference, iron=False, settings=COARSE)

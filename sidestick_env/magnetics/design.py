@@ -23,6 +23,22 @@ from ..params import _f, describe
 DEG = math.pi / 180.0
 
 
+def figure_problems(obj: Any, prefix: str, need: Any) -> list[str]:
+    """Every field of a figures dataclass that is not a finite real number of the sign
+    ``need(name)`` asks ("any", "positive", "non-negative"; "skip" to leave it out), each as
+    ``prefix + name = value must be ...``."""
+    out = []
+    for f in dataclasses.fields(obj):
+        v, kind = getattr(obj, f.name), need(f.name)
+        if kind == "skip":
+            continue
+        number = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if not (number and (kind == "any" or (v > 0 if kind == "positive" else v >= 0))):
+            out.append(f"{prefix}{f.name} = {v!r} must be a finite "
+                       f"{'' if kind == 'any' else kind + ' '}number")
+    return out
+
+
 @dataclass(frozen=True)
 class Materials:
     """Material figures (SI; temperatures in degC). Remanence and temperature limits from the
@@ -50,14 +66,8 @@ class Materials:
 
     def violations(self) -> list[str]:
         """Every figure that is not a finite number of the right sign, by name."""
-        out = []
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            signed = f.name.endswith("tempco") or f.name.endswith("temperature")
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                    and (signed or v > 0)):
-                out.append(f"materials.{f.name} = {v!r} must be a finite "
-                           f"{'number' if signed else 'positive number'}")
+        out = figure_problems(self, "materials.", lambda name: "any" if name.endswith(
+            ("tempco", "temperature")) else "positive")
         if not out and self.magnet_relative_permeability < 1.0:
             out.append(f"materials.magnet_relative_permeability = "
                        f"{self.magnet_relative_permeability!r} must be >= 1")
@@ -73,8 +83,8 @@ class Carrier:
     design behind them). An end plate, an annular sector over the rotor arc from the inner yoke's
     bore to r_f, joins the arcs beyond the end turns on one side (``plate_clearance`` from them);
     ``arms`` radial bars in the plate's plane, at the middles of ``arms`` equal parts of the
-    rotor arc (+-alpha_r/4 for two), carry it from ``hub_radius`` to the bore. The hub itself belongs to the
-    gimbal shaft and is not counted."""
+    rotor arc (+-alpha_r/4 for two), carry it from ``hub_radius`` to the bore. The hub itself
+    belongs to the gimbal shaft and is not counted."""
 
     density: float = _f(2810.0, "kg/m^3", "assumed", "aluminium 7075-T6")
     specific_heat: float = _f(960.0, "J/(kg K)", "assumed", "aluminium 7075-T6")
@@ -87,15 +97,11 @@ class Carrier:
     hub_radius: float = _f(0.010, "m", "assumed", "where the arms start (the gimbal shaft)")
 
     def violations(self) -> list[str]:
-        out = []
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name == "arms":
-                if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 12):
-                    out.append(f"carrier.arms = {v!r} must be a whole number from 1 to 12")
-            elif not (isinstance(v, (int, float)) and not isinstance(v, bool)
-                      and math.isfinite(v) and v >= 0):
-                out.append(f"carrier.{f.name} = {v!r} must be a finite number >= 0")
+        out = figure_problems(self, "carrier.",
+                              lambda name: "skip" if name == "arms" else "non-negative")
+        if not (isinstance(self.arms, int) and not isinstance(self.arms, bool)
+                and 1 <= self.arms <= 12):
+            out.append(f"carrier.arms = {self.arms!r} must be a whole number from 1 to 12")
         return out
 
     def rows(self) -> list[dict]:
@@ -493,7 +499,8 @@ class ActuatorDesign:
     def save(self, path: str | Path) -> Path:
         path = Path(path)
         payload = {"_format": "sidestick-actuator-design/1",
-                   "_units": "SI: m, rad, A, A/m^2, T, kg/m^3, ohm m, J/(kg K), degC", **self.to_dict()}
+                   "_units": "SI: m, rad, A, A/m^2, T, kg/m^3, ohm m, J/(kg K), degC",
+                   **self.to_dict()}
         path.write_text(json.dumps(payload, indent=2) + "\n")
         return path
 

@@ -30,10 +30,10 @@ passes :meth:`~.design.ActuatorDesign.violations` and the limits.
 
 The search runs on the fast closed form of :mod:`.closed_form`; the best candidates are then
 confirmed with the 3D model of :mod:`.field3d` and, with ``fem``, its 2D FEM iron correction
-(:mod:`.fem`; where it finds the yokes saturated, beyond ``BHCurve.flux_limit`` through their
-thickness, they are thickened in proportion and the local search reruns); where the confirmed torque breaks a constraint the local search is rerun with the
-closed form's Kt scaled by the confirmed/closed-form ratio (output space mapping) until they
-agree.
+(:mod:`.fem`). Where the confirmed Kt differs from the closed form's, the local search reruns with
+the closed form's Kt scaled by their ratio (output space mapping, either way) until they agree;
+where the FEM finds the yokes saturated (beyond ``BHCurve.flux_limit`` through their thickness),
+they are thickened in proportion and the local search reruns.
 """
 
 from __future__ import annotations
@@ -492,6 +492,8 @@ def summary(result: Result) -> str:
             "max-torque-per-mass": f"maximum {s.op.thermal_duration / 60:g}-minute torque per "
                                    f"mass, at least {s.op.torque_spec:g} N m, in the box"}
     base_col = [] if result.base is None else [result.base]
+    confirmed_by = ("the closed form only" if result.model3d is None else
+                    "the 3D model" + (" and the FEM correction" if s.fem else ""))
     lines = [
         f"objective {s.objective}: {what[s.objective]}; rated current "
         f"{'fixed current density' if s.objective == 'paper' else 'the 5-minute limit'}; "
@@ -544,8 +546,7 @@ def summary(result: Result) -> str:
         "",
         f"{result.evaluations} closed-form evaluations in {result.seconds:.1f} s (SLSQP: one "
         f"warm-started run per candidate, then {s.starts} Sobol starts for the {s.refine} best, "
-        f"seed {s.seed}; the optimum confirmed with "
-        f"{'the 3D model' + (' and the FEM correction' if s.fem else '') if result.model3d is not None else 'the closed form only'})",
+        f"seed {s.seed}; the optimum confirmed with {confirmed_by})",
     ]
     if s.max_mass is not None:
         lines.append(f"mass limit {s.max_mass:g} kg")

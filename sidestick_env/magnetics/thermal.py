@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..params import _f, describe
-from .design import ActuatorDesign
+from .design import ActuatorDesign, figure_problems
 
 
 @dataclass(frozen=True)
@@ -53,12 +53,9 @@ class ThermalParameters:
     housing_specific_heat: float = _f(896.0, "J/(kg K)", "assumed", "aluminium 6061")
 
     def __post_init__(self) -> None:
-        for name in ("mount_conductance", "air_conductivity", "surface_coefficient",
-                     "housing_wall_thickness", "housing_density", "housing_specific_heat"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                    and v >= 0):
-                raise ValueError(f"thermal: {name} = {v!r} must be a finite number >= 0")
+        problems = figure_problems(self, "thermal: ", lambda name: "non-negative")
+        if problems:
+            raise ValueError("; ".join(problems))
 
     def rows(self) -> list[dict]:
         return describe(self, "thermal.")
@@ -82,7 +79,7 @@ def _expm_and_integral(a11: float, a12: float, a21: float, a22: float, t: float
                                                                              float]]:
     """``e^{A t}`` and ``integral_0^t e^{A s} ds`` of a 2x2 matrix with a12 a21 > 0 (real,
     distinct eigenvalues), each as (m11, m12, m21, m22), by Sylvester's formula."""
-    tr, det = a11 + a22, a11 * a22 - a12 * a21
+    tr = a11 + a22
     root = math.sqrt((a11 - a22) ** 2 + 4 * a12 * a21)
     l1, l2 = (tr + root) / 2, (tr - root) / 2
 
@@ -96,7 +93,6 @@ def _expm_and_integral(a11: float, a12: float, a21: float, a22: float, t: float
         c1, c2 = f1 / (l1 - l2), f2 / (l1 - l2)
         out.append((c1 * (a11 - l2) - c2 * (a11 - l1), (c1 - c2) * a12,
                     (c1 - c2) * a21, c1 * (a22 - l2) - c2 * (a22 - l1)))
-    del det
     return out[0], out[1]
 
 
