@@ -107,27 +107,30 @@ def tradeoff(weights: Sequence[float], torque: Sequence[float], efficiency: Sequ
 
 
 def fem_section(section, path: str | Path) -> Path:
-    """|B| over the FEM half section (element means, T), the yokes' peak marked."""
+    """|B| over the FEM half section (element means, T), drawn developed: rotor-frame angle psi
+    (deg) against radius (mm); the yokes' local peak marked."""
     plt = _pyplot()
-    x, y = section.points * 1e3
-    fig, ax = plt.subplots(figsize=(10, 4.8))
-    tpc = ax.tripcolor(x, y, section.triangles.T, facecolors=section.element_b, cmap="viridis",
-                       vmin=0.0, vmax=max(2.4, float(section.element_b.max())))
-    fig.colorbar(tpc, ax=ax, label="|B| (T), element mean")
-    if section.iron:
-        r, psi = section.yoke_peak_at
-        ax.plot(r * 1e3 * np.cos(psi), r * 1e3 * np.sin(psi), "r+", ms=12,
-                label=f"local peak {section.yoke_peak:.2f} T; through the yoke's thickness "
-                      f"{section.yoke_flux:.2f} T at most")
-        ax.legend(loc="upper left", fontsize=8)
+    x, y = section.points
+    psi, r = np.degrees(np.arctan2(y, x)), np.hypot(x, y) * 1e3
     d = section.design
-    kind = "FeCo yokes, magnet mu_r %.2f" % section.magnet_mu_r if section.iron else "all air"
-    ax.set_title(f"2D FEM half section (psi >= 0), {kind}: p = {d.pole_pairs}, {d.poles} poles, "
+    fig, ax = plt.subplots(figsize=(11, 4.2))
+    tpc = ax.tripcolor(psi, r, section.triangles.T, facecolors=section.element_b,
+                       cmap="viridis", vmin=0.0, vmax=max(2.4, float(section.element_b.max())))
+    fig.colorbar(tpc, ax=ax, label="|B| (T), element mean", pad=0.01)
+    if section.iron:
+        rp, pp = section.yoke_peak_at
+        ax.plot(np.degrees(pp), rp * 1e3, "r+", ms=12,
+                label=f"local peak {section.yoke_peak:.2f} T (grows with the mesh); through "
+                      f"the {section.yoke_flux_at[0]} yoke's thickness "
+                      f"{section.yoke_flux:.2f} T at most")
+        ax.legend(loc="lower right", fontsize=8)
+    kind = (f"FeCo yokes, magnet mu_r {section.magnet_mu_r:.2f}" if section.iron
+            else "all air")
+    ax.set_title(f"2D FEM half section, {kind}: p = {d.pole_pairs}, {d.poles} poles, "
                  f"{d.segments_per_pole} segments per pole")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_aspect("equal")
-    r_in, r_out = d.bore_radius * 1e3 - 5, d.outer_radius * 1e3 + 5
-    ax.set_xlim(r_in * np.cos(d.rotor_arc / 2 + 5 * DEG), r_out)
-    ax.set_ylim(-1, r_out * np.sin(d.rotor_arc / 2 + 5 * DEG))
+    ax.set_xlabel("rotor-frame angle psi (deg); the arc ends at "
+                  f"{np.degrees(d.rotor_arc / 2):g} deg")
+    ax.set_ylabel("radius r (mm)")
+    ax.set_xlim(0, np.degrees(d.rotor_arc / 2) + 8)
+    ax.set_ylim(d.bore_radius * 1e3 - 4, d.outer_radius * 1e3 + 4)
     return _save(fig, path)
