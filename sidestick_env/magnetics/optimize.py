@@ -531,6 +531,9 @@ def summary(result: Result) -> str:
                [f"{s.op.thermal_duration / 60:g}-minute torque per mass", "N m/kg", "-",
                 *(f"{p.five_minute_torque / p.mass:.3f}" for p in ps + base_col)]]),
         *(line for c in result.torque_map.corrections for line in correction_lines(c)),
+        *([] if result.model3d is None or result.closed_form.ok else [
+            "(the closed-form column is the same design under the closed form, which the search "
+            "was mapped away from: limits it misses there hold in the confirmed model)"]),
         "",
         report(cols, s.op),
         "",
