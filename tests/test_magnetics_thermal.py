@@ -28,6 +28,12 @@ def test_parameters_come_from_the_design_and_the_stated_figures(net):
     assert net.structure_to_ambient == pytest.approx(params.surface_coefficient * box)
     assert net.winding_to_structure > params.mount_conductance  # plus the airgaps
     assert net.resistance_20 == pytest.approx(d.phase_resistance(20.0))
+    assert net.resistance(140.0) == pytest.approx(d.phase_resistance(140.0), rel=1e-12)
+    from sidestick_env.magnetics.closed_form import remanence
+
+    assert net.kt_factor(120.0) == pytest.approx(remanence(d, 120.0) / remanence(d, 20.0),
+                                                 rel=1e-12)
+    assert net.kt_factor(120.0) < 1.0  # SmCo loses remanence as it heats
     with pytest.raises(ValueError, match="thermal: mount_conductance = -1 must be"):
         ThermalParameters(mount_conductance=-1)
 

@@ -130,6 +130,7 @@ class ThermalNetwork:
     structure_to_ambient: float  # W/K
     resistance_20: float         # ohm, mean phase resistance at 20 degC
     copper_tempco: float         # 1/K
+    remanence_tempco: float = 0.0  # 1/K, the magnets' (Kt scales with the remanence)
     parts: dict[str, float] = field(default_factory=dict)  # how the constants were made
 
     def __post_init__(self) -> None:
@@ -154,6 +155,7 @@ class ThermalNetwork:
                    structure_to_ambient=params.surface_coefficient * box_surface(design),
                    resistance_20=design.phase_resistance(20.0),
                    copper_tempco=design.materials.copper_tempco,
+                   remanence_tempco=design.materials.remanence_tempco,
                    parts={"housing heat capacity, J/K": housing,
                           "rotor heat capacity, J/K": rotor,
                           "airgap conductance, W/K": gap,
@@ -168,10 +170,18 @@ class ThermalNetwork:
         heat = 1.5 * self.resistance_20 * self.copper_tempco * current ** 2 / cw
         return -g / cw + heat, g / cw, g / cs, -(g + h) / cs
 
+    def resistance(self, winding_temperature: float) -> float:
+        """Mean phase resistance at the winding temperature (degC), ohm."""
+        return self.resistance_20 * (1 + self.copper_tempco * (winding_temperature - 20.0))
+
+    def kt_factor(self, magnet_temperature: float) -> float:
+        """Kt at the magnets' temperature (degC) over Kt at 20 degC (the remanence ratio; use
+        :attr:`ThermalState.structure` as the magnets' temperature)."""
+        return 1 + self.remanence_tempco * (magnet_temperature - 20.0)
+
     def joule_loss(self, current: float, winding_temperature: float) -> float:
         """(3/2) R(T) i^2, W, at peak phase current ``current`` (A) and T (degC)."""
-        return (1.5 * self.resistance_20 * (1 + self.copper_tempco * (winding_temperature - 20))
-                * current ** 2)
+        return 1.5 * self.resistance(winding_temperature) * current ** 2
 
     @property
     def time_constants(self) -> tuple[float, float]:
