@@ -339,3 +339,19 @@ def test_plots_write_labelled_pngs(tmp_path, reference, map3d):
 def test_closed_form_torque_is_one_call(reference):
     t = closed_form.torque(reference, 0.1, reference.rated_current)
     assert t.shape == (1,) and math.isfinite(t[0])
+
+
+def test_optimizer_thickens_yokes_the_fem_finds_saturated():
+    """From a base design with 1 mm yokes (2.5 T through them in the FEM), the confirmed optimum
+    has thicker yokes that carry the flux within the B-H curve's limit."""
+    from sidestick_env.magnetics import fem
+
+    base = ActuatorDesign.load(paths.REFERENCE_DESIGN).replace_unchecked(yoke_thickness=0.001)
+    assert not fem.yoke_check(base, fem.FemSettings.coarse())[1]
+    settings = optimize.Settings(starts=1, refine=1, pole_pairs=(24,), segments=(4,),
+                                 max_rotor_arc=45 * DEG, confirm=1)
+    result = optimize.optimize(settings, base)
+    (entry,) = result.torque_map.corrections
+    assert result.design.yoke_thickness > 0.001
+    assert not entry["figures"]["yoke_saturated"]
+    assert entry["figures"]["yoke_flux_density"] <= fem.BHCurve().flux_limit
