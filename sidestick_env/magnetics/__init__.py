@@ -1,14 +1,18 @@
-"""Magnetics: actuator geometry -> Halbach field -> torque map (paper §2, DESIGN §3).
+"""Magnetics: actuator geometry -> Halbach field -> torque map (paper §2, DESIGN §3); the rotor's
+mass properties, the FEM iron correction and the two-node thermal network.
 
 The design (:mod:`.design`), the closed-form 2D field (:mod:`.closed_form`), the 3D magpylib
-model (:mod:`.field3d`), the torque map file (:mod:`.torque_map`), performance checks
-(:mod:`.performance`), the design optimisation (:mod:`.optimize`), figures (:mod:`.plots`) and
-the ``sidestick design`` commands (:mod:`.cli`).
+model (:mod:`.field3d`), the 2D finite elements of the section (:mod:`.fem`), the rotor
+(:mod:`.rotor`), the thermal network (:mod:`.thermal`), the torque map file
+(:mod:`.torque_map`), performance checks (:mod:`.performance`), the design optimisation
+(:mod:`.optimize`), figures (:mod:`.plots`) and the ``sidestick design`` commands (:mod:`.cli`).
 
 May import: base (the bottom layer; nothing above it).
 """
 
-from .design import ActuatorDesign, Materials
+from .design import ActuatorDesign, Carrier, Materials
+from .thermal import ThermalNetwork, ThermalParameters, ThermalState
 from .torque_map import TorqueMap
 
-__all__ = ["ActuatorDesign", "Materials", "TorqueMap"]
+__all__ = ["ActuatorDesign", "Carrier", "Materials", "ThermalNetwork", "ThermalParameters",
+           "ThermalState", "TorqueMap"]

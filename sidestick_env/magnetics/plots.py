@@ -104,3 +104,33 @@ def tradeoff(weights: Sequence[float], torque: Sequence[float], efficiency: Sequ
     ax.set_title("Torque / efficiency trade-off (closed-form optima)")
     ax.grid(alpha=0.3)
     return _save(fig, path)
+
+
+def fem_section(section, path: str | Path) -> Path:
+    """|B| over the FEM half section (element means, T), drawn developed: rotor-frame angle psi
+    (deg) against radius (mm); the yokes' local peak marked."""
+    plt = _pyplot()
+    x, y = section.points
+    psi, r = np.degrees(np.arctan2(y, x)), np.hypot(x, y) * 1e3
+    d = section.design
+    fig, ax = plt.subplots(figsize=(11, 4.2))
+    tpc = ax.tripcolor(psi, r, section.triangles.T, facecolors=section.element_b,
+                       cmap="viridis", vmin=0.0, vmax=max(2.4, float(section.element_b.max())))
+    fig.colorbar(tpc, ax=ax, label="|B| (T), element mean", pad=0.01)
+    if section.iron:
+        rp, pp = section.yoke_peak_at
+        ax.plot(np.degrees(pp), rp * 1e3, "r+", ms=12,
+                label=f"local peak {section.yoke_peak:.2f} T (grows with the mesh); through "
+                      f"the {section.yoke_flux_at[0]} yoke's thickness "
+                      f"{section.yoke_flux:.2f} T at most")
+        ax.legend(loc="lower right", fontsize=8)
+    kind = (f"FeCo yokes, magnet mu_r {section.magnet_mu_r:.2f}" if section.iron
+            else "all air")
+    ax.set_title(f"2D FEM half section, {kind}: p = {d.pole_pairs}, {d.poles} poles, "
+                 f"{d.segments_per_pole} segments per pole")
+    ax.set_xlabel("rotor-frame angle psi (deg); the arc ends at "
+                  f"{np.degrees(d.rotor_arc / 2):g} deg")
+    ax.set_ylabel("radius r (mm)")
+    ax.set_xlim(0, np.degrees(d.rotor_arc / 2) + 8)
+    ax.set_ylim(d.bore_radius * 1e3 - 4, d.outer_radius * 1e3 + 4)
+    return _save(fig, path)
