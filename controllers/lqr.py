@@ -18,7 +18,7 @@ from sidestick_env.base.signals import Signal
 
 from .predictors import PREDICTORS, make_predictor
 
-# Defaults: |u(0)| = K1 * 0.261 rad stays below the 6.5 N m axis limit on the paper's step,
+# Defaults: |u(0)| = K1 * 0.261 rad stays below the 6.75 N m axis limit on the paper's step,
 # and the predicted loop is critically damped-ish (zeta ~ 0.9).
 DEFAULT_Q = (400.0, 1.0)   # weights on angle error (1/rad^2) and rate error (s^2/rad^2)
 DEFAULT_R = 1.0            # weight on torque (1/(N m)^2)
