@@ -47,7 +47,8 @@ class SidestickEnv(gym.Env):
     ## Action space
 
     ``Box(-T_max, T_max, (n_axes,), float64)``: torque demand per controlled axis, N m, in the
-    order pitch, roll. T_max is the axis limit, two actuators at rated current (6.75 N m with the packaged map).
+    order pitch, roll. T_max is the axis limit, two actuators at rated current (6.75 N m with
+    the packaged map).
     A demand beyond it is saturated and counted (``info["saturated"]``,
     ``info["saturation_count"]``); a NaN or infinite demand or a wrong shape raises
     ``ValueError``.

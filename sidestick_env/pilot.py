@@ -5,8 +5,9 @@ the arm's stiffness K and damping B pull the stick toward the intended angle the
 arm's equilibrium point, which may lie beyond the travel when the pilot pushes against the
 feel), and F(t) is a voluntary torque. The plant has MuJoCo apply it every physics step (the
 arm as the joint's passive spring and damping); it is measured as a grip force sensor would,
-at each period's mean state (``pilot_torque``, ``grip_force`` = torque / d_gmp). The hand's mass sits on the grip while the pilot holds it
-(``hold = (grab, release)``), and leaves with the hand.
+at each period's mean state (``pilot_torque``, ``grip_force`` = torque / d_gmp). The hand's
+mass sits on the grip while the pilot holds it (``hold = (grab, release)``), and leaves with
+the hand.
 
 Impedance presets (DESIGN §7, at d_gmp = 0.16 m): relaxed, positioning and forcing tasks.
 
