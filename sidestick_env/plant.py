@@ -3,8 +3,11 @@
 :class:`PlantChanges` says how the true plant differs from the MJCF (hand mass, inertia scale,
 damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.MjSpec``.
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
-the axis limit (counted) -> transport delay t_d -> the two actuators of the axis share the
-demand equally -> MuJoCo integrates with the load torques applied.
+the axis limit (counted) -> transport delay t_d -> plus the local loop's torque -> the two
+actuators of the axis share the demand equally -> MuJoCo integrates with the load torques and,
+when a hand holds the grip, the hand's impedance: its stiffness and damping are the joint's
+passive spring (its rest angle the arm's aim) and extra joint damping, so MuJoCo applies them
+every physics step (the damping implicitly, as it does the mechanism's own).
 
 May import: base, magnetics, actuator, MuJoCo.
 """
@@ -148,14 +151,33 @@ class Plant:
         self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
         self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]
         self._ctrl = [int(m.actuator(a).id) for a in ACTUATORS]
+        hand = m.body("hand")
+        self._hand = (int(hand.id), float(hand.mass[0]), hand.inertia.copy())
+        self._jnt = [int(m.joint(a).id) for a in AXES]
+        self.mechanism_damping = [float(m.dof_damping[v]) for v in self._vadr]   # b, N m s/rad
         self._bind()
         self.reset()
+        # d_gmp: the grip middle point's distance from the pivot (the world origin) at rest, m
+        self.grip_arm = float(np.linalg.norm(self.data.site("grip_mid").xpos))
+
+    def set_hand(self, on: bool, impedance: tuple | None = None) -> None:
+        """Put the compiled hand mass on the grip, or take it off (the pilot lets go), with
+        the arm's (stiffness N m/rad, damping N m s/rad) per axis while it holds."""
+        m = self.model
+        hid, mass, inertia = self._hand
+        m.body_mass[hid] = mass if on else 0.0
+        m.body_inertia[hid] = inertia if on else 0.0
+        for i, (j, v) in enumerate(zip(self._jnt, self._vadr)):
+            k, b = impedance[i] if on and impedance is not None else (0.0, 0.0)
+            m.jnt_stiffness[j] = k
+            m.dof_damping[v] = self.mechanism_damping[i] + b
 
     def _bind(self) -> None:
         """Take the views into MjData the hot loop uses (MjData hands out a new view per
         attribute access: keep them; a copy of the plant must take its own)."""
         d = self.data
         self._qpos, self._qvel, self._ctrl_arr, self._frc_arr = d.qpos, d.qvel, d.ctrl, d.qfrc_applied
+        self._spring = self.model.qpos_spring   # (the hand's rest angle, set each period)
         self._warnings = [d.warning[w] for w in _UNSTABLE.values()]
         # the counters of _UNSTABLE as one live view: comparing it with zeros is the cheapest
         # exact test that none has fired (a quarter of the cost of four struct accesses)
@@ -165,8 +187,8 @@ class Plant:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        for name in ("_qpos", "_qvel", "_ctrl_arr", "_frc_arr", "_warnings", "_unstable",
-                     "_visual"):
+        for name in ("_qpos", "_qvel", "_ctrl_arr", "_frc_arr", "_spring", "_warnings",
+                     "_unstable", "_visual"):
             state.pop(name)
         return state
 
@@ -193,9 +215,11 @@ class Plant:
             act.reset()
         self._buffer = [(0.0, 0.0)] * self.d
         self._head = 0
-        self.applied = (0.0, 0.0)   # delayed demand reaching the actuators, N m per axis
+        self.applied = (0.0, 0.0)   # demand reaching the actuators (delayed + local), N m
         self.saturated = 0          # control periods with a demand beyond the axis limit
+        self.hand_torque = NO_HAND   # the hand's torque per axis over the last period, N m
         self.diverged = ""          # why the simulation cannot go on ("" while it can)
+        self.set_hand(True)   # the compiled hand, no arm: as the MJCF says
         self._read()
 
     def _read(self) -> None:
@@ -210,8 +234,13 @@ class Plant:
         if self._unstable != _CLEAN or x - x:   # a warning, or a NaN or infinity (x - x: NaN)
             self._diverge()
 
-    def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float) -> None:
-        """One control period: torque demands and load torques (N m) per axis."""
+    def step(self, u_pitch: float, u_roll: float, load_pitch: float, load_roll: float,
+             local: tuple[float, float] | None = None, hand: tuple | None = None) -> None:
+        """One control period: torque demands and load torques (N m) per axis; ``local``: the
+        local loop's torques (N m, added after the delay); ``hand``: per axis (K, B, theta_i,
+        omega_i, F) of the hand holding the grip (its impedance set by :meth:`set_hand`),
+        whose torque K (theta_i - theta) + B (omega_i - omega) + F MuJoCo applies every
+        physics step."""
         lim = self.torque_limit
         if u_pitch > lim or u_pitch < -lim or u_roll > lim or u_roll < -lim:
             self.saturated += 1
@@ -224,6 +253,9 @@ class Plant:
             self._head = h + 1 if h + 1 < self.d else 0
         else:
             up, ur = u_pitch, u_roll
+        if local is not None:
+            up += local[0]
+            ur += local[1]
         self.applied = (up, ur)
         a = self.actuators
         ctrl = self._ctrl_arr
@@ -237,13 +269,30 @@ class Plant:
                                                self.rates[1])
         except ActuatorUnstable as exc:
             self.diverged = f"actuator_instability: {exc}"
-            self.angles = self.rates = (math.nan, math.nan)
+            self.angles = self.rates = self.hand_torque = (math.nan, math.nan)
             return
         frc = self._frc_arr
-        frc[self._vadr[0]] = -load_pitch
-        frc[self._vadr[1]] = -load_roll
+        vp, vr = self._vadr
+        if hand is None:
+            frc[vp] = -load_pitch
+            frc[vr] = -load_roll
+            mujoco.mj_step(self.model, self.data, self.n_sub)
+            self.hand_torque = NO_HAND
+            self._read()
+            return
+        (kp, bp, tp, wp, fp), (kr, br, tr, wr, fr) = hand
+        spring, (qp, qr) = self._spring, self._qadr
+        spring[qp], spring[qr] = tp, tr
+        # the arm's damping pulls toward the aim's rate: its B omega_i part is a torque
+        frc[vp] = fp + bp * wp - load_pitch
+        frc[vr] = fr + br * wr - load_roll
+        (p0, r0), (vp0, vr0) = self.angles, self.rates
         mujoco.mj_step(self.model, self.data, self.n_sub)
         self._read()
+        # the grip sensor: the hand's torque at the period's mean state
+        (p1, r1), (vp1, vr1) = self.angles, self.rates
+        self.hand_torque = (kp * (tp - 0.5 * (p0 + p1)) + bp * (wp - 0.5 * (vp0 + vp1)) + fp,
+                            kr * (tr - 0.5 * (r0 + r1)) + br * (wr - 0.5 * (vr0 + vr1)) + fr)
 
     def _diverge(self) -> None:
         """Name why the simulation cannot go on, and make the state NaN: MuJoCo reset it (or
@@ -261,6 +310,9 @@ class Plant:
         else:
             self.diverged = f"non_finite_state: angle {self.angles}, rate {self.rates}"
         self.angles = self.rates = (math.nan, math.nan)
+
+
+NO_HAND = (0.0, 0.0)
 
 
 def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:

@@ -6,7 +6,12 @@ metrics, plots, recordings and files read, so a scenario built by hand works eve
 one does. Every figure in it is printed next to the results it shaped (:meth:`Scenario.to_dict`).
 ``random`` draws its plant, load and noise from stated ranges with the environment's seed.
 
-May import: base, plant (for :class:`~.plant.PlantChanges`).
+A scenario may put a pilot's hand on the grip (:class:`~.pilot.Pilot`: arm impedance, intent,
+when it holds) and give the inceptor a local loop (:class:`~.haptics.LocalLoop`: the feel law,
+its latency, back-drive, override); with back-drive, the references are the flight computer's
+position commands.
+
+May import: base, plant (for :class:`~.plant.PlantChanges`), pilot, haptics.
 """
 
 from __future__ import annotations
@@ -18,8 +23,11 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from .base.feel import AxisFeel, FeelLaw
 from .base.params import check_fields, real
 from .base.units import AXES, DEG, TRAVEL
+from .haptics import LocalLoop, Override
+from .pilot import Pilot, Profile
 from .plant import PlantChanges
 
 MAX_DURATION = 3600.0   # s, the longest episode
@@ -149,6 +157,8 @@ class Scenario:
     noise: Noise = Noise()
     randomize: RandomRanges | None = None
     source: str = ""                                  # which paper figure, or "ours"
+    pilot: Pilot | None = None                        # a hand on the grip
+    local_loop: LocalLoop | None = None               # the inceptor's local feel loop
 
     def __post_init__(self) -> None:
         for name in ("name", "description", "source"):
@@ -173,10 +183,15 @@ class Scenario:
         if not self.references:
             raise ValueError(f"scenario {self.name!r}: at least one axis needs a reference")
         for name, kind in (("plant", PlantChanges), ("noise", Noise),
-                           ("randomize", (RandomRanges, type(None)))):
+                           ("randomize", (RandomRanges, type(None))),
+                           ("pilot", (Pilot, type(None))),
+                           ("local_loop", (LocalLoop, type(None)))):
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"scenario {self.name!r}: {name} = {getattr(self, name)!r} "
                                 f"has the wrong type")
+        if self.pilot is not None and self.plant.hand_mass:
+            raise ValueError(f"scenario {self.name!r}: the hand's mass comes with the pilot "
+                             f"(pilot.hand_mass); leave plant.hand_mass at 0")
         for axis, ref in self.references.items():
             if ref.peak > TRAVEL + 1e-9:
                 raise ValueError(f"scenario {self.name!r}: {axis} reference peak "
@@ -255,6 +270,29 @@ class Scenario:
         for key, kind in (("plant", PlantChanges), ("noise", Noise)):
             if key in fields:
                 fields[key] = build(kind, fields[key], key)
+        try:   # (a malformed part below is named by the ValueError)
+            if fields.get("pilot") is not None:
+                pilot = fields_of(fields["pilot"], "pilot")
+                for part in ("intent", "force"):
+                    pilot[part] = {
+                        axis: build(Profile, {"points": tuple(map(tuple, fields_of(
+                            p, f"pilot.{part}.{axis}")["points"]))}, f"pilot.{part}.{axis}")
+                        for axis, p in fields_of(pilot.get(part) or {}, f"pilot.{part}").items()}
+                if "hold" in pilot:
+                    pilot["hold"] = tuple(pilot["hold"])
+                fields["pilot"] = build(Pilot, pilot, "pilot")
+            if fields.get("local_loop") is not None:
+                loop = fields_of(fields["local_loop"], "local_loop")
+                laws = fields_of(fields_of(loop.get("feel") or {}, "local_loop.feel").get(
+                    "axes") or {}, "local_loop.feel.axes")
+                loop["feel"] = FeelLaw({axis: build(AxisFeel, law, f"local_loop.feel.{axis}")
+                                        for axis, law in laws.items()})
+                if "override" in loop:
+                    loop["override"] = build(Override, loop["override"], "local_loop.override")
+                fields["local_loop"] = build(LocalLoop, loop, "local_loop")
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"scenario: pilot or local_loop: {exc!r} is missing or "
+                             f"malformed") from None
         if fields.get("randomize") is not None:
             ranges = fields_of(fields["randomize"], "randomize")
             fields["randomize"] = build(RandomRanges, {
@@ -292,6 +330,54 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
     Scenario("random", "the step with J, B, hand mass, load and noise drawn per episode",
              1.0, {"pitch": Step(PAPER_STEP)}, randomize=RandomRanges(), source="ours"),
 ]}
+
+
+def _haptic() -> list[Scenario]:
+    """The haptic scenarios: a pilot at the grip, the default feel in a 1 ms local loop, no
+    torque from the policy needed (``controllers.make("none")``). Their figures: DESIGN §7."""
+    loop = LocalLoop()
+    reach = 23 * DEG   # the arm aims past the travel: a forcing arm leads the stick by ~8 deg
+
+    def sweep(axis: str) -> Scenario:
+        return Scenario(
+            f"feel_sweep{'' if axis == 'pitch' else '_roll'}",
+            f"the pilot (forcing arm) drives the {axis} grip slowly through the full travel and "
+            f"back in 60 s: measured torque against displacement is the paper's Fig. 3",
+            60.0, {axis: Step(0.0)}, local_loop=loop, source="paper Fig. 3",
+            pilot=Pilot("forcing", intent={axis: Profile(((0.0, 0.0), (15.0, reach),
+                                                          (45.0, -reach), (60.0, 0.0)))}))
+
+    def release(axis: str) -> Scenario:
+        return Scenario(
+            f"release{'' if axis == 'pitch' else '_roll'}",
+            f"the pilot holds the {axis} grip at 12 deg, lets go at 1.5 s: the stick returns to "
+            f"centre on its own (stick-free dynamics)",
+            8.0, {axis: Step(0.0)}, local_loop=loop, source="ours (DESIGN §7)",
+            pilot=Pilot("forcing", hold=(0.0, 1.5),
+                        intent={axis: Profile(((0.0, 0.0), (0.5, 18.2 * DEG)))}))
+
+    return [
+        sweep("pitch"), sweep("roll"), release("pitch"), release("roll"),
+        Scenario("force_pulse", "a relaxed pilot at the centre pushes the pitch grip with 1.5 N m "
+                 "for 0.3 s from 0.5 s", 2.0, {"pitch": Step(0.0)}, local_loop=loop,
+                 pilot=Pilot("relaxed", force={"pitch": Profile(
+                     ((0.5, 0.0), (0.51, 1.5), (0.8, 1.5), (0.81, 0.0)))}), source="ours"),
+        Scenario("soft_stop", "a relaxed pilot pushes the pitch grip with up to 3.5 N m, through "
+                 "the 11 deg soft stop and back (6 s)", 6.0, {"pitch": Step(0.0)},
+                 local_loop=loop, pilot=Pilot("relaxed", force={"pitch": Profile(
+                     ((0.0, 0.0), (3.0, 3.5), (6.0, 0.0)))}), source="ours"),
+        Scenario("backdrive_override",
+                 "the flight computer commands pitch 8 deg at 0.5 s through the 50 ms path and "
+                 "the feel back-drives the stick (hands-off); the pilot grabs it at 2 s, holds, "
+                 "pulls from 2.5 s (arm aimed at -25 deg) and so overrides the autopilot",
+                 5.0, {"pitch": Step(8 * DEG, 0.5)},
+                 local_loop=dataclasses.replace(loop, backdrive=True),
+                 pilot=Pilot("positioning", hold=(2.0, math.inf), intent={"pitch": Profile(
+                     ((2.0, 8 * DEG), (2.5, 8 * DEG), (3.0, -25 * DEG)))}), source="ours"),
+    ]
+
+
+SCENARIOS |= {s.name: s for s in _haptic()}
 
 
 def get_scenario(name: str | Scenario) -> Scenario:

@@ -4,22 +4,29 @@
 scenario's schedule (references and loads per period) and the sensor noise. :meth:`reset`
 realizes the scenario (for ``random``: a draw from the given generator) and rebuilds the MuJoCo
 model only when the true plant changes; :meth:`step` advances one control period. If the
-simulation diverges (MuJoCo's instability warnings, or a non-finite state), the episode
-terminates there: :attr:`terminated`, the reason in :attr:`termination` (the signal of that
-name), the state NaN. After either,
+simulation diverges (MuJoCo's instability warnings, a non-finite state, an actuator model gone
+unstable), the episode terminates there: :attr:`terminated`, the reason in
+:attr:`termination` (the signal of that name), the state NaN. The schedule, the noise and the
+pilot's grip are made in chunks of :data:`CHUNK` periods as the episode runs (memory bounded
+whatever its duration; the same numbers as one precomputation). After a reset or a step,
 :attr:`~Simulation.values` maps every simulated signal of
 :data:`~sidestick_env.base.signals.SIGNALS` to its value: the state at t_k and what the last
 period did (a float, or a tuple per axis in the order pitch, roll, or per actuator in the order
 pitch_a, pitch_b, roll_a, roll_b). A new dict each time: keep it, it does not change.
 
+A scenario's pilot (:mod:`.pilot`) puts a hand on the grip whose impedance torque the plant
+applies every physics step; its local loop (:mod:`.haptics`) renders the feel each period
+beside the policy's torque, which arrives through the t_d path.
+
 The gymnasium env (:mod:`.env`) is a thin wrapper around it.
 
-May import: base, magnetics, plant, scenarios.
+May import: base, magnetics, plant, pilot, haptics, scenarios.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -30,13 +37,21 @@ from .base.linear import PlantModel
 from .base.params import Drive, Timing, check_flag, check_type, describe, whole_ratio
 from .base.signals import SIMULATED
 from .base.units import AXES
+from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
-from .plant import Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
+from .plant import NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
+_ZERO = (0.0, 0.0)
+_NO_OVERRIDE = (False, False)
 CHUNK = 4096   # control periods of schedule and noise made at a time (memory bounded)
 NAMES = tuple(s.name for s in SIMULATED)
+
+
+def _rows(sample: dict[str, np.ndarray], parts: tuple[str, ...]) -> list[list[float]]:
+    """Per period, the sampled values of every axis in the order of AXES, then of parts."""
+    return np.stack([sample[f"{a}_{x}"] for a in AXES for x in parts], axis=1).tolist()
 
 
 class Simulation:
@@ -104,15 +119,28 @@ class Simulation:
         self.k = 0
         self.end = self.n_steps
         self.terminated, self.termination = False, ""
+        if self._render is not None:
+            self._render.reset()
+        self._held = None   # the hand and arm are set at the first step
         self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
         """One control period under the torque demands (N m) of both axes (0 for an axis the
         scenario does not control)."""
-        plant = self.plant
+        plant, i = self.plant, self.k - self._k0
         before = plant.saturated
-        self._applied_load = load = self._load[self.k - self._k0]
-        plant.step(u_pitch, u_roll, load[0], load[1])
+        self._applied_load = load = self._load[i]
+        local = hand = None
+        if self._render is not None:
+            v = self.values
+            local = self._render.step(v["measured_angle"], v["measured_rate"], self._cmd[i],
+                                      v["pilot_torque"])
+        if self._hand is not None:
+            hand = self._hand[i]
+            if (hand is not None) != self._held:
+                self._held = hand is not None
+                plant.set_hand(self._held, self.realized.pilot.impedance_per_axis)
+        plant.step(u_pitch, u_roll, load[0], load[1], local, hand)
         self.k += 1
         if plant.diverged:
             self._terminate()
@@ -140,6 +168,9 @@ class Simulation:
         ref = self._ref[i]
         nz = self._noise[i] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
+        hand = p.hand_torque
+        force = _ZERO if hand is NO_HAND else (hand[0] / p.grip_arm, hand[1] / p.grip_arm)
+        r = self._render
         self.values = {
             "time": k * self.timing.control_period,
             "angle": angle,
@@ -161,6 +192,12 @@ class Simulation:
             + a3.current_limited,
             "voltage_limited": a0.voltage_limited + a1.voltage_limited + a2.voltage_limited
             + a3.voltage_limited,
+            "pilot_torque": hand,
+            "grip_force": force,
+            "local_torque": r.applied if r is not None else _ZERO,
+            "feel_command": r.command if r is not None else _ZERO,
+            "passivity_energy": r.observed if r is not None else _ZERO,
+            "overridden": r.overridden if r is not None else _NO_OVERRIDE,
             "over_temperature": a0.over_temperature + a1.over_temperature
             + a2.over_temperature + a3.over_temperature,
             "magnet_over_temperature": k * p.magnets_hot,   # magnets at ambient: constant
@@ -169,27 +206,37 @@ class Simulation:
 
     # --- construction --------------------------------------------------------------------
     def _build(self, scenario: Scenario) -> None:
-        if self.plant is None or self.plant.changes != scenario.plant:
-            self.plant = Plant(scenario.plant, self.timing, self.torque_map, self.drive,
+        changes = scenario.plant
+        if scenario.pilot is not None:   # compiled with the hand on; taken off when it lets go
+            changes = dataclasses.replace(changes, hand_mass=scenario.pilot.hand_mass)
+        if self.plant is None or self.plant.changes != changes:
+            self.plant = Plant(changes, self.timing, self.torque_map, self.drive,
                                self.ideal_current_loop, self.mjcf)
             self._truth = None
         self.realized = scenario
+        loop = scenario.local_loop
+        self._render = None if loop is None else Renderer(loop, self.timing.control_period)
         self._chunk(0)
         self._applied_load = self._load[0]
 
     def _chunk(self, k0: int) -> None:
-        """Schedule and noise of periods k0 to k0 + CHUNK (at most to n_steps), as Python
-        floats (the hot loop reads them): the values a whole-episode precomputation gives."""
+        """Schedule, pilot's grip and noise of periods k0 to k0 + CHUNK (at most to n_steps),
+        as Python floats (the hot loop reads them): the values a whole-episode precomputation
+        gives."""
         k1 = min(k0 + CHUNK, self.n_steps + 1)
+        scenario = self.realized
         t = np.arange(k0, k1) * self.timing.control_period
-        s = self.realized.sample(t)
+        self._hand = scenario.pilot.grip(t) if scenario.pilot is not None else None
+        if self._render is not None:
+            c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
+            self._cmd = _rows(c, ("ref", "ref_rate"))
+        s = scenario.sample(t)
         # per step k: (pitch ref, pitch ref rate, roll ref, roll ref rate) and (pitch, roll) load
-        self._ref = np.stack([s[f"{a}_{x}"] for a in AXES for x in ("ref", "ref_rate")],
-                             axis=1).tolist()
-        self._load = [tuple(x) for x in np.stack([s[f"{a}_load"] for a in AXES], axis=1).tolist()]
+        self._ref = _rows(s, ("ref", "ref_rate"))
+        self._load = [tuple(x) for x in _rows(s, ("load",))]
         self._noise = None
         if self._noise_rng is not None:
-            noise = self.realized.noise
+            noise = scenario.noise
             z = self._noise_rng.standard_normal((k1 - k0, 2 * len(AXES)))
             z[:, 0::2] *= noise.angle
             z[:, 1::2] *= noise.rate
@@ -221,6 +268,9 @@ class Simulation:
         """Every assumed figure that shapes this simulation's results."""
         rows = describe(self.timing, "timing.") + describe(self.drive, "drive.")
         tm = self.torque_map
+        scenario = self.realized or self.scenario
+        if scenario.local_loop is not None:
+            rows += scenario.local_loop.rows()
         rows += [
             {"name": "torque_map", "value": tm.method, "unit": "", "source": "design",
              "note": f"Kt_nom {tm.kt_nominal:.4f} N m/A, ripple +-{100 * tm.ripple:.2f} %, "

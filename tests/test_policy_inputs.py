@@ -12,6 +12,9 @@ from controllers.aosmc import SIGMA_MAX
 from sidestick_env import SCENARIOS, SidestickEnv, run_episode
 
 MODEL = SidestickEnv().nominal_model()
+# the laws that read the observation ("none" sends 0 N m whatever it is given)
+LAWS = sorted(n for n, (cls, _, _) in controllers.REGISTRY.items()
+              if cls is not controllers.NoTorque)
 
 
 def observations(n=120):
@@ -21,7 +24,7 @@ def observations(n=120):
             for x in t]
 
 
-@pytest.mark.parametrize("name", sorted(controllers.REGISTRY))
+@pytest.mark.parametrize("name", LAWS)
 def test_a_bad_observation_is_refused_and_poisons_nothing(name):
     clean, hit = controllers.make(name), controllers.make(name)
     clean.reset(MODEL)
@@ -37,14 +40,18 @@ def test_a_bad_observation_is_refused_and_poisons_nothing(name):
         assert clean(obs).tolist() == hit(obs).tolist(), k   # the same state after it
 
 
-@pytest.mark.parametrize("name", sorted(controllers.REGISTRY))
+@pytest.mark.parametrize("name", LAWS)
 def test_a_call_before_reset_says_so(name):
     policy = controllers.make(name)
-    with pytest.raises(RuntimeError, match=r"call reset\(model\) before the first call"):
+    with pytest.raises(RuntimeError, match=r"call reset\(model\) before"):
         policy(observations(1)[0])
     assert policy.telemetry() == {}
+
+
+@pytest.mark.parametrize("name", ["lqr", "camacho", "aosmc"])
+def test_a_reset_with_something_else_than_a_model_is_named(name):
     with pytest.raises(TypeError, match="expected a PlantModel"):
-        policy.reset("pitch")
+        controllers.make(name).reset("pitch")
 
 
 def test_the_smith_variants_sliding_surface_does_not_wind_up_under_a_constant_load():

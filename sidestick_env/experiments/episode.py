@@ -183,7 +183,7 @@ def run_episode(env, policy, seed: int | None = None,
             break
     if rewards:
         columns.add(*_block(records, rewards, tel, ax))
-    return _trajectory(base, policy, seed, columns, records[-1])
+    return _trajectory(base, policy, seed, columns, records[-1], truth)
 
 
 def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
@@ -243,7 +243,8 @@ class _Columns:
                 {k: cut(v) for k, v in self.telemetry.items()})
 
 
-def _trajectory(base, policy, seed, columns: _Columns, last: dict[str, Any]) -> Trajectory:
+def _trajectory(base, policy, seed, columns: _Columns, last: dict[str, Any], truth
+                ) -> Trajectory:
     signals, telemetry = columns.arrays()
     time = signals.pop("time")
     names = list(telemetry)
@@ -257,6 +258,8 @@ def _trajectory(base, policy, seed, columns: _Columns, last: dict[str, Any]) -> 
         "dt": base.timing.control_period,
         "delay": base.timing.delay,
         "torque_limit": base.torque_limit,
+        "grip_arm": base.plant.grip_arm,
+        "true_inertia": {m.axis: m.J for m in truth},
         **{name: int(signals[name][-1]) for name in COUNTS},
         "termination": last["termination"] or None,
         "assumptions": base.assumptions(),
