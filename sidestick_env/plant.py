@@ -1,7 +1,10 @@
 """The plant: MuJoCo gimbal (assets/sidestick.xml) + four PMSM actuators + input delay.
 
 :class:`PlantChanges` says how the true plant differs from the MJCF (hand mass, inertia scale,
-damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.MjSpec``.
+damping, Coulomb friction); :func:`build_model` applies them through ``mujoco.MjSpec``, and
+adds each actuator's rotor (magnet arcs, yokes, carrier: mass, centre of mass and inertia from
+the actuator design, :mod:`.magnetics.rotor`) as a body at the MJCF's ``rotor_<actuator>``
+mount site, whose frame is the actuator's: z its axis, x through the middle of the arc.
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
 the axis limit (counted) -> transport delay t_d -> plus the local loop's torque -> the two
 actuators of the axis share the demand equally -> MuJoCo integrates with the load torques and,
@@ -26,6 +29,7 @@ from .actuator import PMSM
 from .base.assets import MJCF
 from .base.params import Drive, Timing, check_range
 from .base.units import ACTUATORS, AXES
+from .magnetics.design import ActuatorDesign
 from .magnetics.torque_map import TorqueMap
 
 _MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
@@ -67,21 +71,55 @@ def load_spec(mjcf: str | Path = MJCF) -> mujoco.MjSpec:
                                                       for n in ACTUATORS]
     need += [("body", "hand", spec.body), ("geom", "hand", spec.geom),
              ("site", "grip_mid", spec.site)]
+    need += [("site", f"rotor_{a}", spec.site) for a in ACTUATORS]
     missing = [f"{kind} '{name}'" for kind, name, find in need if find(name) is None]
     if missing:
         raise ValueError(f"MJCF file {mjcf} lacks {', '.join(missing)} (see assets/sidestick.xml)")
     return spec
 
 
+@functools.lru_cache(maxsize=8)
+def rotor_mounts(mjcf: str = str(MJCF)) -> dict[str, tuple[str, tuple, tuple]]:
+    """Per actuator: (parent body, position, quaternion w x y z) of its ``rotor_<name>`` site."""
+    model = load_spec(mjcf).compile()
+    return {a: (model.body(model.site(f"rotor_{a}").bodyid[0]).name,
+                tuple(model.site(f"rotor_{a}").pos), tuple(model.site(f"rotor_{a}").quat))
+            for a in ACTUATORS}
+
+
+def rotor_key(design) -> tuple | None:
+    """A design's rotor as plain numbers (mass kg, centre of mass m, inertia about it kg m^2:
+    xx yy zz xy xz yz, actuator frame), hashable; None without a design."""
+    if design is None:
+        return None
+    r = design.rotor
+    i = r.inertia
+    return (float(r.mass), tuple(float(x) for x in r.com),
+            (float(i[0, 0]), float(i[1, 1]), float(i[2, 2]), float(i[0, 1]), float(i[0, 2]),
+             float(i[1, 2])))
+
+
 def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = MJCF,
-                physics_dt: float | None = None, visual: bool = True) -> mujoco.MjModel:
+                physics_dt: float | None = None, visual: bool = True,
+                rotor: tuple | None = None) -> mujoco.MjModel:
     """Compile the MJCF with the changes applied through MjSpec.
 
-    ``visual=False`` drops the purely visual geoms after they have given the bodies their
-    inertia (MuJoCo's ``discardvisual``): the same dynamics, a faster step. The plant steps
-    that model and renders a visual twin.
+    ``rotor`` (:func:`rotor_key` of the actuator design) is added at every rotor mount, scaled
+    with the other moving masses by ``changes.inertia_scale``; None adds none (the MJCF as
+    written). ``visual=False`` drops the purely visual geoms after they have given the bodies
+    their inertia (MuJoCo's ``discardvisual``): the same dynamics, a faster step. The plant
+    steps that model and renders a visual twin.
     """
     spec = load_spec(mjcf)
+    if rotor is not None:
+        mass, com, inertia = rotor
+        scale = changes.inertia_scale
+        for name, (parent, pos, quat) in rotor_mounts(str(mjcf)).items():
+            body = spec.body(parent).add_body(name=f"rotor_{name}", pos=pos, quat=quat)
+            body.mass = mass * scale
+            body.ipos = com
+            body.fullinertia = [x * scale for x in inertia]
+            body.explicitinertial = True
     spec.compiler.discardvisual = not visual
     if changes.inertia_scale != 1.0:
         for geom in spec.geoms:
@@ -109,9 +147,11 @@ def build_model(changes: PlantChanges = PlantChanges(), mjcf: str | Path = MJCF,
 
 
 @functools.lru_cache(maxsize=8)
-def nominal_parameters(mjcf: str = str(MJCF)) -> dict[str, tuple[float, float]]:
-    """(J, B) per axis of the nominal plant (MJCF as written, hands-off) at the centre."""
-    return inertia_and_damping(build_model(PlantChanges(), mjcf, visual=False))
+def nominal_parameters(mjcf: str = str(MJCF), rotor: tuple | None = None
+                       ) -> dict[str, tuple[float, float]]:
+    """(J, B) per axis of the nominal plant (the MJCF as written with the design's rotors,
+    hands-off) at the centre."""
+    return inertia_and_damping(build_model(PlantChanges(), mjcf, visual=False, rotor=rotor))
 
 
 def inertia_and_damping(model: mujoco.MjModel) -> dict[str, tuple[float, float]]:
@@ -137,7 +177,9 @@ class Plant:
         self.changes = changes
         self.n_sub = timing.substeps
         self.d = timing.delay_steps
-        self.model = build_model(changes, mjcf, timing.physics_dt, visual=False)
+        # a map without a design (TorqueMap.linear) drives the reference design's rotors
+        self.rotor = rotor_key(torque_map.actuator_design() or ActuatorDesign())
+        self.model = build_model(changes, mjcf, timing.physics_dt, visual=False, rotor=self.rotor)
         self.data = mujoco.MjData(self.model)
         self._mjcf = mjcf
         self._visual = None
@@ -174,7 +216,8 @@ class Plant:
     def visual(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The model with its visual geoms, posed as the plant is now (for rendering)."""
         if self._visual is None:
-            model = build_model(self.changes, self._mjcf, self.timing.physics_dt, visual=True)
+            model = build_model(self.changes, self._mjcf, self.timing.physics_dt, visual=True,
+                                rotor=self.rotor)
             self._visual = (model, mujoco.MjData(model))
         model, data = self._visual
         data.qpos[:] = self.data.qpos

@@ -33,7 +33,9 @@ from .base.signals import SIMULATED
 from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
-from .plant import NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
+from .magnetics.design import ActuatorDesign
+from .plant import (NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters,
+                    rotor_key)
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
@@ -67,6 +69,7 @@ class Simulation:
         self.axes = scenario.axes
         self.n_steps = round(scenario.duration / timing.control_period)
         self.torque_limit = axis_torque_limit(torque_map)
+        self.rotor = rotor_key(torque_map.actuator_design() or ActuatorDesign())
         self.plant: Plant | None = None
         self.realized: Scenario | None = None
         self._truth: dict[str, tuple[float, float]] | None = None
@@ -189,7 +192,7 @@ class Simulation:
         """Nominal model of an axis: J and B of the MJCF hands-off, from MuJoCo."""
         if axis not in AXES:
             raise ValueError(f"axis = {axis!r}: allowed {AXES}")
-        j, b = nominal_parameters(str(self.mjcf))[axis]
+        j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
         return PlantModel(J=j, B=b, delay=self.timing.delay, dt=self.timing.control_period,
                           torque_limit=self.torque_limit, axis=axis)
 
@@ -222,7 +225,7 @@ class Simulation:
              "source": "assumed", "note": ""},
         ]
         for axis in AXES:
-            j, b = nominal_parameters(str(self.mjcf))[axis]
+            j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
             rows.append({"name": f"nominal.{axis}.J", "value": j, "unit": "kg m^2",
                          "source": "assumed", "note": "MJCF masses, hands-off, from MuJoCo"})
             rows.append({"name": f"nominal.{axis}.B", "value": b, "unit": "N m s/rad",

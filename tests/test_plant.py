@@ -67,7 +67,6 @@ def test_nominal_inertia_is_mujocos_own():
     d.qfrc_applied[dof] = 0.37
     mujoco.mj_forward(m, d)
     assert J == pytest.approx(0.37 / d.qacc[dof], rel=1e-9)
-    assert J == pytest.approx(0.012, rel=0.1)  # DESIGN §4: about 0.012 kg m^2 hands-off
 
 
 def test_discretisation_equals_python_control_c2d():
@@ -80,10 +79,11 @@ def test_discretisation_equals_python_control_c2d():
 
 
 def test_hand_and_uncertainty_change_the_true_inertia():
-    from sidestick_env.plant import PlantChanges, build_model
+    from sidestick_env.magnetics import ActuatorDesign
+    from sidestick_env.plant import PlantChanges, build_model, rotor_key
 
     def pitch_inertia(changes):
-        m = build_model(changes, visual=False)
+        m = build_model(changes, visual=False, rotor=rotor_key(ActuatorDesign()))
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
         full = np.zeros((m.nv, m.nv))
@@ -93,8 +93,10 @@ def test_hand_and_uncertainty_change_the_true_inertia():
 
     j0 = pitch_inertia(PlantChanges())
     assert pitch_inertia(PlantChanges(inertia_scale=1.25)) == pytest.approx(1.25 * j0, rel=1e-9)
-    rho = (pitch_inertia(PlantChanges(hand_mass=0.45)) - j0) / j0
-    assert 0.9 < rho < 1.1  # the hand doubles the inertia: rho ~ 1 (DESIGN §4)
+    added = pitch_inertia(PlantChanges(hand_mass=0.45)) - j0
+    # the hand: a 0.45 kg sphere of 35 mm radius at the 0.16 m grip middle point
+    assert added == pytest.approx(0.45 * (0.16 ** 2 + 0.4 * 0.035 ** 2), rel=1e-6)
+    assert 0.8 < added / j0 < 1.1  # rho ~ 1 (DESIGN §4)
 
 
 def make_pmsm(**drive):
@@ -172,3 +174,26 @@ def test_bad_mjcf_is_refused(tmp_path, xml, message):
     path.write_text(xml)
     with pytest.raises(ValueError, match=message):
         SidestickEnv(mjcf=path)
+
+
+def test_the_design_sets_the_rotor_inertia_the_controllers_design_on():
+    from sidestick_env.plant import PlantChanges
+    """Each actuator's rotor is a body from the design's mass properties at its mount: on the
+    pitch axis, the two pitch rotors add twice the rotor's inertia about its own axis; a
+    design with thicker magnets makes a heavier plant, and J_nom follows it."""
+    import dataclasses
+
+    from sidestick_env.magnetics import ActuatorDesign
+    from sidestick_env.plant import build_model, inertia_and_damping, rotor_key
+
+    reference = ActuatorDesign()
+    bare = inertia_and_damping(build_model(PlantChanges(), visual=False))["pitch"][0]
+    env = SidestickEnv()
+    assert env.nominal_model().J == pytest.approx(bare + 2 * reference.rotor.axial_inertia,
+                                                  rel=1e-9)
+    heavy = dataclasses.replace(reference, magnet_thickness=0.006, gap=0.0004)
+    assert heavy.rotor.axial_inertia > reference.rotor.axial_inertia
+    tm = TorqueMap.closed_form(heavy, n_theta=41)
+    j_heavy = SidestickEnv(torque_map=tm).nominal_model().J
+    assert j_heavy == pytest.approx(bare + 2 * heavy.rotor.axial_inertia, rel=1e-9)
+    assert rotor_key(heavy) != rotor_key(reference)

@@ -5,9 +5,12 @@
   (+x), positive roll tilts it to the right (-y). Angles in this file are in degrees (MJCF default);
   everything inside sidestick_env is SI (radians).
 
-  Masses and geometry are *assumed* figures (DESIGN.md section 4): they give a pitch inertia of
-  about 0.012 kg m^2 about the pivot, hands-off. sidestick_env reads the inertia from the compiled
-  model and never hard-codes it. Run-time changes (hand mass, inertia scaling, damping, friction)
+  Masses and geometry are *assumed* figures (DESIGN.md section 4). The actuators' rotors (magnet
+  arcs, yokes, carrier) are not in this file: their mass, centre of mass and inertia come from the
+  actuator design (sidestick_env/magnetics/rotor.py) and the plant adds each as a body at its
+  rotor_<actuator> mount site (z along the actuator's axis, x through the middle of its arc).
+  The rotor boxes below are drawn only (mass 0). sidestick_env reads the inertia from the
+  compiled model and never hard-codes it. Run-time changes (hand mass, inertia scaling, damping, friction)
   go through mujoco.MjSpec (sidestick_env/plant.py), never by editing this text.
 
   Gravity is off: the paper's plant (its eq. 14) has no gravity term, i.e. the stick assembly is
@@ -61,15 +64,17 @@
       <geom type="capsule" fromto="0.05 0 0 0.05 0 -0.11" size="0.004" mass="0"/>
       <geom type="capsule" fromto="-0.05 0 0 -0.05 0 -0.11" size="0.004" mass="0"/>
       <geom type="capsule" fromto="0.05 0 0 -0.05 0 0" size="0.004" mass="0"/>
-      <!-- roll rotors (magnet arcs + thin yokes), 0.25 kg each -->
+      <!-- roll rotors: drawn only; their mass comes from the design at the mount sites -->
+      <site name="rotor_roll_a" pos="0.05 0 0" xyaxes="0 0 -1 0 1 0" size="0.003"/>
+      <site name="rotor_roll_b" pos="-0.05 0 0" xyaxes="0 0 -1 0 -1 0" size="0.003"/>
       <frame euler="-15 0 0">
         <replicate count="3" euler="15 0 0">
-          <geom class="rotor" pos="0.05 0 -0.12" size="0.019 0.0157 0.0085" mass="0.083333"/>
+          <geom class="rotor" pos="0.05 0 -0.12" size="0.019 0.0157 0.0085" mass="0"/>
         </replicate>
       </frame>
       <frame euler="-15 0 0">
         <replicate count="3" euler="15 0 0">
-          <geom class="rotor" pos="-0.05 0 -0.12" size="0.019 0.0157 0.0085" mass="0.083333"/>
+          <geom class="rotor" pos="-0.05 0 -0.12" size="0.019 0.0157 0.0085" mass="0"/>
         </replicate>
       </frame>
       <!-- pitch stators ride on the roll frame, 0.2 kg each -->
@@ -95,15 +100,17 @@
         <geom type="capsule" fromto="0 0.04 0 0 0.04 -0.11" size="0.004" mass="0"/>
         <geom type="capsule" fromto="0 -0.04 0 0 -0.04 -0.11" size="0.004" mass="0"/>
         <geom type="capsule" fromto="0 0.04 0 0 -0.04 0" size="0.004" mass="0"/>
-        <!-- pitch rotors, 0.25 kg each -->
+        <!-- pitch rotors: drawn only; their mass comes from the design at the mount sites -->
+        <site name="rotor_pitch_a" pos="0 0.04 0" xyaxes="0 0 -1 -1 0 0" size="0.003"/>
+        <site name="rotor_pitch_b" pos="0 -0.04 0" xyaxes="0 0 -1 1 0 0" size="0.003"/>
         <frame euler="0 -15 0">
           <replicate count="3" euler="0 15 0">
-            <geom class="rotor" pos="0 0.04 -0.12" size="0.0157 0.019 0.0085" mass="0.083333"/>
+            <geom class="rotor" pos="0 0.04 -0.12" size="0.0157 0.019 0.0085" mass="0"/>
           </replicate>
         </frame>
         <frame euler="0 -15 0">
           <replicate count="3" euler="0 15 0">
-            <geom class="rotor" pos="0 -0.04 -0.12" size="0.0157 0.019 0.0085" mass="0.083333"/>
+            <geom class="rotor" pos="0 -0.04 -0.12" size="0.0157 0.019 0.0085" mass="0"/>
           </replicate>
         </frame>
         <!-- pilot hand at the grip middle point; its mass is set per scenario (0 = hands-off) -->
