@@ -39,7 +39,9 @@ from .base.signals import SIMULATED
 from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
-from .plant import NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters
+from .magnetics.design import ActuatorDesign
+from .plant import (NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters,
+                    rotor_key)
 from .scenarios import Scenario
 
 _NO_NOISE = (0.0, 0.0, 0.0, 0.0)
@@ -87,6 +89,7 @@ class Simulation:
             raise ValueError(f"duration = {scenario.duration:g} s is shorter than one "
                              f"control_period = {timing.control_period:g} s")
         self.torque_limit = axis_torque_limit(torque_map)
+        self.rotor = rotor_key(torque_map.actuator_design() or ActuatorDesign())
         self.plant: Plant | None = None
         self.realized: Scenario | None = None
         self._noise_rng: np.random.Generator | None = None
@@ -248,7 +251,7 @@ class Simulation:
         """Nominal model of an axis: J and B of the MJCF hands-off, from MuJoCo."""
         if axis not in AXES:
             raise ValueError(f"axis = {axis!r}: allowed {AXES}")
-        j, b = nominal_parameters(str(self.mjcf))[axis]
+        j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
         return PlantModel(J=j, B=b, delay=self.timing.delay, dt=self.timing.control_period,
                           torque_limit=self.torque_limit, axis=axis)
 
@@ -281,7 +284,7 @@ class Simulation:
              "source": "assumed", "note": ""},
         ]
         for axis in AXES:
-            j, b = nominal_parameters(str(self.mjcf))[axis]
+            j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
             rows.append({"name": f"nominal.{axis}.J", "value": j, "unit": "kg m^2",
                          "source": "assumed", "note": "MJCF masses, hands-off, from MuJoCo"})
             rows.append({"name": f"nominal.{axis}.B", "value": b, "unit": "N m s/rad",
