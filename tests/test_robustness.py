@@ -147,7 +147,8 @@ def test_over_temperature_of_winding_and_magnets_is_counted_in_info_trajectory_a
     assert run_episode(cool, controllers.LQR(), seed=0).meta["over_temperature"] == 0
 
 
-@pytest.mark.parametrize("scenario", ["nominal_step", "two_axis", "random", "disturbed"])
+@pytest.mark.parametrize("scenario", ["nominal_step", "two_axis", "random", "disturbed",
+                                      "force_pulse", "backdrive_override"])
 def test_a_copied_or_pickled_env_carries_on_bit_identically(scenario):
     env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario)
     env.reset(seed=2)
