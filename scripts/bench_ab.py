@@ -3,8 +3,9 @@
 The other revision is exported with ``git archive`` to a temporary folder; each round runs one
 child process per tree (alternating, so both see the same machine load) that replays the LQR's
 actions of ``nominal_step`` through ``gymnasium.make`` and measures the CPU time per step
-(``time.process_time``, the median over blocks). The result is the median over rounds of each
-tree and their ratio.
+(``time.process_time``, the median over blocks). The result: the median over rounds of each
+tree, their ratio, the median of the per-round ratios (robust to a load that drifts) and the
+ratio of the fastest rounds.
 
     python scripts/bench_ab.py [--base main] [--rounds 7] [--scenario nominal_step]
 """
@@ -78,7 +79,14 @@ def main() -> None:
         spread = ", ".join(f"{1e6 * x:.2f}" for x in results[name])
         print(f"{name:<16} env.step {v:7.2f} us CPU (median of {args.rounds} rounds: {spread})")
     mine, theirs = us["this checkout"], us[args.base]
-    print(f"ratio this / {args.base}: {mine / theirs:.3f} ({100 * (mine / theirs - 1):+.1f} %)")
+    print(f"ratio this / {args.base}: {mine / theirs:.3f} ({100 * (mine / theirs - 1):+.1f} %) "
+          f"of the medians")
+    # each round measures both trees back to back: their ratio cancels most of the machine's
+    # load, which drifts over minutes; the fastest runs are the least disturbed
+    pairs = statistics.median(a / b for a, b in zip(results["this checkout"], results[args.base]))
+    fastest = min(results["this checkout"]) / min(results[args.base])
+    print(f"median of the per-round ratios {pairs:.3f} ({100 * (pairs - 1):+.1f} %), ratio of "
+          f"the fastest rounds {fastest:.3f} ({100 * (fastest - 1):+.1f} %)")
 
 
 if __name__ == "__main__":

@@ -10,11 +10,11 @@ hot loop: see DESIGN §8). Within the period:
   and ``v_d = -p w L i``, exceeds the bus limit ``V_bus / sqrt(3)``, the winding follows its RL
   response at the limit instead (counted);
 * the delivered torque is the map at the rotor angle and the period-mean current;
-* the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``; each
-  period that ends above the insulation limit (the design's ``winding_max_temperature``) is
-  counted (``over_temperature``). The magnets have no thermal node: they are taken at the
-  ambient temperature (``magnets_hot`` if that is above their ``magnet_max_temperature``).
-  Nothing derates the current yet.
+* the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``; its
+  limit is the design's ``winding_max_temperature`` (the simulation counts the periods that
+  end above it). The magnets have no thermal node: they are taken at the ambient temperature
+  (``magnets_hot`` if that is above their ``magnet_max_temperature``). Nothing derates the
+  current yet.
 
 Resistance, heat capacity, pole pairs and rated current come from the design recorded in the
 torque map; the drive figures from :class:`~sidestick_env.base.params.Drive`.
@@ -73,9 +73,7 @@ class PMSM:
         # current, at ambient) under zero demand delivers exactly zero and stays idle, so the
         # plant need not step it
         zero = [abs(torque_map(t, 0.0)) for t in torque_map.theta.tolist()]
-        # (an ambient above the winding's limit: it is stepped all the same, to be counted)
-        self._idle_torque_free = (max(zero) <= 1e-12 * self.torque_limit
-                                  and drive.ambient_temperature <= self.winding_limit)
+        self._idle_torque_free = max(zero) <= 1e-12 * self.torque_limit
         self.reset()
 
     def reset(self) -> None:
@@ -86,7 +84,6 @@ class PMSM:
         self.torque = 0.0
         self.current_limited = 0
         self.voltage_limited = 0
-        self.over_temperature = 0
 
     def _kt_at(self, theta: float) -> float:
         """Kt of the map at theta (N m/A, at rated current): what compensation divides by."""
@@ -102,7 +99,6 @@ class PMSM:
         self.i_q, self.i_mean, self.temperature = other.i_q, other.i_mean, other.temperature
         self.torque = other.torque
         self.current_limited, self.voltage_limited = other.current_limited, other.voltage_limited
-        self.over_temperature = other.over_temperature
         self.idle = other.idle
 
     def step(self, demand: float, theta: float, omega: float) -> float:
@@ -134,8 +130,6 @@ class PMSM:
         self.i_mean = i_mean
         self.temperature = temp = temp + self._dt_c * (
             1.5 * res * i_mean * i_mean - (temp - amb) * self._cool)
-        if temp > self.winding_limit:
-            self.over_temperature += 1
         self.idle = i1 == 0.0 and temp == amb and self._idle_torque_free
         self.torque = t = self._lookup(theta, i_mean)
         return t

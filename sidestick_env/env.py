@@ -26,6 +26,7 @@ from .scenarios import Scenario, get_scenario
 from .sim import Simulation
 
 _OBSERVE = operator.itemgetter(*OBSERVATION)
+assert len(OBSERVATION) == 4 and len(AXES) == 2   # as _observation unpacks them
 RESET_OPTIONS: tuple[str, ...] = ()   # the keys reset(options=...) accepts (none yet)
 MAX_PIXELS = 8192
 
@@ -136,6 +137,7 @@ class SidestickEnv(gym.Env):
         self._renderer_plant = None
         self.axes = self.sim.axes
         self._ax = [AXES.index(a) for a in self.axes]
+        self._one = self._ax[0] if len(self._ax) == 1 else None   # else both, in AXES order
         n, lim = len(self.axes), self.sim.torque_limit
         self.action_space = gym.spaces.Box(-lim, lim, (n,), np.float64)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(OBSERVATION) * n,),
@@ -247,8 +249,13 @@ class SidestickEnv(gym.Env):
         return u
 
     def _observation(self) -> np.ndarray:
-        values = _OBSERVE(self.sim.values)
-        return np.array([v[i] for i in self._ax for v in values])
+        # the four declared signals of each controlled axis (OBSERVATION), unpacked by name
+        # order: a third cheaper than a comprehension over them (the hot loop)
+        m, r, ref, ref_rate = _OBSERVE(self.sim.values)
+        if self._one is not None:
+            i = self._one
+            return np.array([m[i], r[i], ref[i], ref_rate[i]])
+        return np.array([m[0], r[0], ref[0], ref_rate[0], m[1], r[1], ref[1], ref_rate[1]])
 
     def _info(self) -> dict[str, Any]:
         return dict(self.sim.values)   # a copy: what the user does to it stays theirs

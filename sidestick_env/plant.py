@@ -189,6 +189,7 @@ class Plant:
                           for _ in ACTUATORS]
         self.torque_limit = axis_torque_limit(torque_map)
         self.magnets_hot = sum(a.magnets_hot for a in self.actuators)   # actuators, 0 to 4
+        self.winding_limit = self.actuators[0].winding_limit   # degC, the same design each
         m = self.model
         self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
         self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]

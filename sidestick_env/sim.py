@@ -122,6 +122,7 @@ class Simulation:
         self.k = 0
         self.end = self.n_steps
         self.terminated, self.termination = False, ""
+        self._over = 0   # actuator periods ended with the winding above its limit
         if self._render is not None:
             self._render.reset()
         self._held = None   # the hand and arm are set at the first step
@@ -171,6 +172,10 @@ class Simulation:
         ref = self._ref[i]
         nz = self._noise[i] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
+        temps = (a0.temperature, a1.temperature, a2.temperature, a3.temperature)
+        lim = p.winding_limit   # the periods that end with a winding above it, counted
+        if k and (temps[0] > lim or temps[1] > lim or temps[2] > lim or temps[3] > lim):
+            self._over += (temps[0] > lim) + (temps[1] > lim) + (temps[2] > lim) + (temps[3] > lim)
         hand = p.hand_torque
         force = _ZERO if hand is NO_HAND else (hand[0] / p.grip_arm, hand[1] / p.grip_arm)
         r = self._render
@@ -188,7 +193,7 @@ class Simulation:
             "load_torque": self._applied_load,
             "actuator_torque": (a0.torque, a1.torque, a2.torque, a3.torque),
             "i_q": (a0.i_mean, a1.i_mean, a2.i_mean, a3.i_mean),
-            "temperature": (a0.temperature, a1.temperature, a2.temperature, a3.temperature),
+            "temperature": temps,
             "saturated": saturated,
             "saturation_count": p.saturated,
             "current_limited": a0.current_limited + a1.current_limited + a2.current_limited
@@ -201,8 +206,7 @@ class Simulation:
             "feel_command": r.command if r is not None else _ZERO,
             "passivity_energy": r.observed if r is not None else _ZERO,
             "overridden": r.overridden if r is not None else _NO_OVERRIDE,
-            "over_temperature": a0.over_temperature + a1.over_temperature
-            + a2.over_temperature + a3.over_temperature,
+            "over_temperature": self._over,
             "magnet_over_temperature": k * p.magnets_hot,   # magnets at ambient: constant
             "termination": self.termination,
         }
