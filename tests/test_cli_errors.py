@@ -35,6 +35,9 @@ USER_ERRORS = [
     ["compare", "--out", "{file}/sub"], ["compare", "--scenarios", "moon"],
     ["compare", "--controllers", "pid"], ["compare", "--rrd", "{dir}"],
     ["compare", "--rrd", "{missing}/c.rrd"],
+    # feel
+    ["feel", "--out", "{file}"], ["feel", "--rrd", "{dir}"], ["feel", "--rrd", "{missing}/f.rrd"],
+    ["feel", "--map"],
     # design
     ["design", "map", "--design", "{missing}/d.json"], ["design", "map", "--design", "{badutf}"],
     ["design", "map", "--design", "{deep}"], ["design", "map", "--design", "{misprint}"],
@@ -66,7 +69,7 @@ def paths(tmp_path) -> dict[str, str]:
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Any simulation (an episode, a torque map, an optimisation) fails the test."""
-    from sidestick_env.experiments import compare, episode
+    from sidestick_env.experiments import compare, episode, feel
     from sidestick_env.magnetics import field3d, optimize
 
     def ran(*args, **kwargs):
@@ -76,6 +79,7 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(compare, "run_episode", ran)
     monkeypatch.setattr(field3d, "torque_map", ran)
     monkeypatch.setattr(optimize, "optimize", ran)
+    monkeypatch.setattr(feel, "run", ran)
 
 
 @pytest.mark.parametrize("argv", USER_ERRORS, ids=lambda a: " ".join(a) or "(none)")
