@@ -11,7 +11,8 @@ the peak then (what the trajectory itself costs).
     python scripts/bench_memory.py --episode --durations 1 60 --scenarios random
 
 ``sine_noisy`` is ``sine_tracking`` with sensor noise (the sine and the noise both cost memory
-when precomputed); ``random`` draws its plant, load and noise.
+when precomputed); ``random`` draws its plant, load and noise; ``feel_sweep`` has a pilot's
+grip and a local loop's command per period.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ def measure(scenario: str, duration: float, what: str) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--durations", type=float, nargs="+", default=[1.0, 3600.0])
-    ap.add_argument("--scenarios", nargs="+", default=["random", "sine_noisy"])
+    ap.add_argument("--scenarios", nargs="+", default=["random", "sine_noisy", "feel_sweep"])
     ap.add_argument("--episode", action="store_true",
                     help="run the whole episode (run_episode, LQR), not just up to its start")
     args = ap.parse_args()
