@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from sidestick_env.base import assets, files
+from sidestick_env.base import assets
 from sidestick_env.cli import main
 
 # {placeholders} are paths made by ``paths`` below
