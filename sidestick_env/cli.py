@@ -303,6 +303,46 @@ def cmd_feel(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_codesign(args: argparse.Namespace) -> int:
+    from .base.files import batch, write
+    from .base.tables import fmt, table
+    from .experiments import codesign
+
+    if args.controller not in controllers_registry():
+        raise ValueError(f"--controller {args.controller!r}: unknown; available: "
+                         f"{', '.join(controllers_registry())}")
+    out = check_folder(args.out, "--out")
+    check_writable(out / "codesign.json", "--out")
+    result = codesign.run(sorted(args.levels), args.controller, confirm=not args.no_3d,
+                          progress=lambda i, n, s: print(f"  [{i}/{n}] {s}", file=sys.stderr))
+    rows = []
+    for p in result["points"] + [result["reference"]]:
+        c = p["closed_loop"]
+        rows.append(["reference design" if p["level"] is None else f"{p['level']:g}",
+                     p["mass"], p["pole_pairs"], p["rotor_inertia"], c["J_nom"], p["kt"],
+                     p["five_minute_torque"], c["torque_limit"], c["rms_delayed"],
+                     fmt(c["recovery_time"]),
+                     "front" if p["level"] in result["front"] else ""])
+    print(f"== Co-design ({result['controller']} designed per plant, disturbed step "
+          f"{result['scenario']['duration']:g} s)")
+    print(table(["5-min torque N m", "mass kg", "p", "rotor J kg m^2", "J_nom kg m^2",
+                 "Kt N m/A", "5-min torque got", "axis limit N m", "RMS vs r(t-t_d) %",
+                 "recovery s", ""], rows))
+    with batch():
+        written = [write(out / "codesign.json", result, indent=1),
+                   codesign.figure(result, out / "codesign.png")]
+    print(f"\n{len(result['points'])} designs in {result['seconds']:.0f} s; wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
+def controllers_registry() -> dict:
+    import controllers
+
+    return controllers.REGISTRY
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .base.params import Timing
     from .magnetics.cli import add_commands
@@ -347,7 +387,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help="skip the stability map")
     fp.set_defaults(func=cmd_feel)
 
-    add_commands(sub)
+    from .experiments.codesign import LEVELS
+
+    dsub = add_commands(sub)
+    xp = dsub.add_parser("codesign", help="actuator-controller co-design: mass against the "
+                         "closed loop")
+    xp.add_argument("--levels", type=real(0.5, 20.0), nargs="+", default=list(LEVELS),
+                    metavar="N_M", help="torques held hot for 5 minutes (default "
+                    f"{' '.join(f'{x:g}' for x in LEVELS)})")
+    xp.add_argument("--controller", default="aosmc", help="controller designed per plant")
+    xp.add_argument("--out", default="results", help="folder for codesign.json and figure")
+    xp.add_argument("--no-3d", action="store_true",
+                    help="closed-form maps only (no 3D + FEM confirmation)")
+    xp.set_defaults(func=cmd_codesign)
     return ap
 
 

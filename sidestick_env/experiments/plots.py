@@ -126,7 +126,7 @@ def force_feel(runs: dict, path: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -169,6 +169,6 @@ def stability_map(cells: list[dict], path: Path, dt: float = 1e-3) -> Path:
     axes[1, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle("Stability and passivity of the rendered feel (T = 1 ms)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

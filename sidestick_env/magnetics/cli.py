@@ -215,7 +215,7 @@ def cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(subparsers: argparse._SubParsersAction) -> None:
+def add_commands(subparsers: argparse._SubParsersAction) -> argparse._SubParsersAction:
     """Add ``design map`` and ``design optimize`` to the ``sidestick`` subcommands."""
     dp = subparsers.add_parser("design", help="actuator magnetics: torque map, optimisation")
     dsub = dp.add_subparsers(dest="design_command", required=True)
@@ -265,3 +265,4 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     op.add_argument("--sweep", type=whole(0, 101), default=0, metavar="N",
                     help="also sweep N weights gamma_1 in [0, 1] and plot the trade-off")
     op.set_defaults(func=cmd_optimize)
+    return dsub
