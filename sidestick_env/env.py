@@ -226,6 +226,16 @@ class SidestickEnv(gym.Env):
         return self._observation(), reward, sim.terminated, sim.done, self._info()
 
     def _check_action(self, action) -> list[float]:
+        if type(action) is np.ndarray and action.dtype == np.float64 \
+                and action.shape == self.action_space.shape:   # the common case, made fast
+            x = action.tolist()
+            total = sum(x)
+            if total - total == 0.0:   # all finite (else NaN): the checks below name the bad one
+                if self._one is None:
+                    return x
+                u = [0.0, 0.0]
+                u[self._one] = x[0]
+                return u
         if type(action) is not np.ndarray:
             try:
                 action = np.asarray(action, dtype=np.float64)

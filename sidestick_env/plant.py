@@ -61,10 +61,19 @@ class PlantChanges:
 
 
 def load_spec(mjcf: str | Path = MJCF) -> mujoco.MjSpec:
-    """Parse the MJCF and check it has what the plant needs, with a clear error if not."""
+    """Parse the MJCF and check it has what the plant needs, with a clear error if not.
+
+    A copy of the spec parsed once per file and modification time (parsing costs about
+    4 ms, a copy 0.1 ms): the caller may change it freely."""
     mjcf = Path(mjcf)
     if not mjcf.is_file():
         raise FileNotFoundError(f"MJCF file {mjcf} does not exist")
+    return _parsed_spec(str(mjcf), mjcf.stat().st_mtime_ns).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed_spec(mjcf: str, mtime: int) -> mujoco.MjSpec:
+    """The checked spec of a file as parsed (read-only: :func:`load_spec` hands out copies)."""
     try:
         spec = mujoco.MjSpec.from_file(str(mjcf))
     except ValueError as exc:
@@ -174,7 +183,10 @@ class Plant:
     """Gimbal, actuators and delay, advanced one control period per :meth:`step`."""
 
     def __init__(self, changes: PlantChanges, timing: Timing, torque_map: TorqueMap,
-                 drive: Drive, ideal_current_loop: bool = False, mjcf: str | Path = MJCF):
+                 drive: Drive, ideal_current_loop: bool = False, mjcf: str | Path = MJCF,
+                 actuators: list[PMSM] | None = None):
+        """``actuators``: PMSMs of the same map, drive, period and current loop to reuse (a
+        plant rebuilt for another change keeps them: they are reset with it)."""
         self.timing = timing
         self.changes = changes
         self.n_sub = timing.substeps
@@ -185,8 +197,8 @@ class Plant:
         self.data = mujoco.MjData(self.model)
         self._mjcf = mjcf
         self._visual = None
-        self.actuators = [PMSM(torque_map, drive, timing.control_period, ideal_current_loop)
-                          for _ in ACTUATORS]
+        self.actuators = actuators or [PMSM(torque_map, drive, timing.control_period,
+                                            ideal_current_loop) for _ in ACTUATORS]
         self.torque_limit = axis_torque_limit(torque_map)
         self.magnets_hot = sum(a.magnets_hot for a in self.actuators)   # actuators, 0 to 4
         self.winding_limit = self.actuators[0].winding_limit   # degC, the same design each

@@ -218,11 +218,14 @@ class Simulation:
             changes = dataclasses.replace(changes, hand_mass=scenario.pilot.hand_mass)
         if self.plant is None or self.plant.changes != changes:
             self.plant = Plant(changes, self.timing, self.torque_map, self.drive,
-                               self.ideal_current_loop, self.mjcf)
+                               self.ideal_current_loop, self.mjcf,
+                               self.plant.actuators if self.plant is not None else None)
             self._truth = None
         self.realized = scenario
         loop = scenario.local_loop
-        self._render = None if loop is None else Renderer(loop, self.timing.control_period)
+        render = getattr(self, "_render", None)
+        if loop is None or render is None or render.spec is not loop:   # (else reset later)
+            self._render = None if loop is None else Renderer(loop, self.timing.control_period)
         self._chunk(0)
         self._applied_load = self._load[0]
 
@@ -232,15 +235,22 @@ class Simulation:
         gives."""
         k1 = min(k0 + CHUNK, self.n_steps + 1)
         scenario = self.realized
-        t = np.arange(k0, k1) * self.timing.control_period
-        self._hand = scenario.pilot.grip(t) if scenario.pilot is not None else None
-        if self._render is not None:
-            c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
-            self._cmd = _rows(c, ("ref", "ref_rate"))
-        s = scenario.sample(t)
-        # per step k: (pitch ref, pitch ref rate, roll ref, roll ref rate) and (pitch, roll) load
-        self._ref = _rows(s, ("ref", "ref_rate"))
-        self._load = [tuple(x) for x in _rows(s, ("load",))]
+        cached = getattr(self, "_schedule", None)
+        if cached is not None and cached[0] is scenario and cached[1] == k0:
+            self._hand, self._cmd, self._ref, self._load = cached[2]   # (read-only lists)
+        else:
+            t = np.arange(k0, k1) * self.timing.control_period
+            self._hand = scenario.pilot.grip(t) if scenario.pilot is not None else None
+            self._cmd = None
+            if scenario.local_loop is not None:
+                c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
+                self._cmd = _rows(c, ("ref", "ref_rate"))
+            s = scenario.sample(t)
+            # per step k: (pitch ref, ref rate, roll ref, ref rate) and (pitch, roll) load
+            self._ref = _rows(s, ("ref", "ref_rate"))
+            self._load = [tuple(x) for x in _rows(s, ("load",))]
+            # an unchanged scenario's first chunk is kept: the next reset need not remake it
+            self._schedule = (scenario, k0, (self._hand, self._cmd, self._ref, self._load))
         self._noise = None
         if self._noise_rng is not None:
             noise = scenario.noise
@@ -272,10 +282,17 @@ class Simulation:
                           torque_limit=nominal.torque_limit, axis=axis)
 
     def assumptions(self) -> list[dict[str, Any]]:
-        """Every assumed figure that shapes this simulation's results."""
+        """Every assumed figure that shapes this simulation's results (new dicts each call;
+        made once per realized scenario)."""
+        scenario = self.realized or self.scenario
+        cached = getattr(self, "_assumed", None)
+        if cached is None or cached[0] is not scenario:
+            self._assumed = cached = (scenario, self._assumptions(scenario))
+        return [dict(row) for row in cached[1]]
+
+    def _assumptions(self, scenario: Scenario) -> list[dict[str, Any]]:
         rows = describe(self.timing, "timing.") + describe(self.drive, "drive.")
         tm = self.torque_map
-        scenario = self.realized or self.scenario
         if scenario.local_loop is not None:
             rows += scenario.local_loop.rows()
         rows += [

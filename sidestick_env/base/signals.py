@@ -16,6 +16,8 @@ a ``PERIOD`` signal what happened during the period (the action, the delayed tor
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import asdict, dataclass
 from typing import Any, Iterable
 
@@ -59,12 +61,21 @@ class Signal:
         return {ONE: ("",), AXIS: AXES, ACTUATOR: ACTUATORS}[self.per]
 
     def row(self) -> dict[str, Any]:
-        """JSON-ready description (what a Trajectory's meta carries)."""
-        return asdict(self)
+        """JSON-ready description (what a Trajectory's meta carries): a new dict each time."""
+        try:
+            return dict(_row(self))
+        except TypeError:   # a field that is not hashable: described afresh
+            return asdict(self)
 
     @classmethod
     def from_row(cls, row: dict[str, Any]) -> "Signal":
         return cls(**{k: v for k, v in row.items() if k in cls.__dataclass_fields__})
+
+
+@functools.lru_cache(maxsize=1024)
+def _row(signal: Signal) -> dict[str, Any]:
+    """A signal's description, made once (every episode's meta carries it)."""
+    return asdict(signal)
 
 
 S = Signal
