@@ -95,6 +95,7 @@ class TorqueMap:
         linear = np.allclose(torque, np.outer(kq, i_q), rtol=1e-12,
                              atol=1e-12 * float(np.abs(torque).max() or 1.0))
         object.__setattr__(self, "_kq", kq.tolist())
+        object.__setattr__(self, "_kq_array", np.array(kq))
         object.__setattr__(self, "lookup", self._linear if linear else self._bilinear)
         rated = self.rated_torque
         if not 0 < rated <= MAX_RATED_TORQUE:
@@ -135,6 +136,28 @@ class TorqueMap:
         r0, r1 = rows[i], rows[i + 1]
         a = r0[j] + (r0[j + 1] - r0[j]) * fy
         b = r1[j] + (r1[j + 1] - r1[j]) * fy
+        return a + (b - a) * fx
+
+    def lookup_array(self, theta: np.ndarray, i_q: np.ndarray) -> np.ndarray:
+        """:meth:`lookup` elementwise on arrays of one shape (rad, A -> N m): the same
+        arithmetic in the same order, so the same floats (the batched simulation's lookup)."""
+        t0, tinv, tmax = self._fast[:3]
+        x = (theta - t0) * tinv
+        with np.errstate(invalid="ignore"):   # (a NaN angle: a diverged stick, any cell)
+            i = np.clip(np.trunc(np.nan_to_num(x)), 0, tmax).astype(np.intp)
+        if self.lookup == self._linear:
+            kq = self._kq_array
+            a = kq[i]
+            return (a + (kq[i + 1] - a) * (x - i)) * i_q
+        c0, cinv, cmax = self._fast[3:6]
+        fx = x - i
+        y = (i_q - c0) * cinv
+        j = np.clip(np.trunc(np.nan_to_num(y)), 0, cmax).astype(np.intp)
+        fy = y - j
+        rows = self.torque
+        r00, r01, r10, r11 = rows[i, j], rows[i, j + 1], rows[i + 1, j], rows[i + 1, j + 1]
+        a = r00 + (r01 - r00) * fy
+        b = r10 + (r11 - r10) * fy
         return a + (b - a) * fx
 
     def kt(self, theta: np.ndarray | float, current: float | None = None) -> np.ndarray:

@@ -1,0 +1,410 @@
+"""N sticks at once: :class:`BatchSimulation`, the control period of N simulations as numpy.
+
+Each sub-simulation is a :class:`~.sim.Simulation` for everything done at a reset (the
+scenario's realization, the plant compiled for its changes, the schedule, noise and pilot's
+grip made in chunks, the local loop's renderer): nothing of that is written twice. What runs
+every period is batched over N: the torque limit and its count, the t_d delay lines, the four
+PMSM actuators of every stick (state as per-actuator (N, 4) arrays, constants as per-actuator
+(4,) arrays, so a per-actuator fault is one more array), the schedule and noise lookup, the
+pilot's hand torque and the values of every declared signal; MuJoCo steps all N models in C
+(``mujoco.rollout.Rollout``: a persistent thread pool, one model per stick, so ``random`` draws
+differ per stick). The arithmetic is the scalar code's, operation for operation, so a
+sub-simulation's trajectory equals the :class:`~.sim.Simulation` it mirrors (tests: every
+registered scenario, to 1e-9).
+
+Not batched: the local loop (:class:`~.haptics.Renderer`, stepped per stick in Python: haptic
+scenarios only), putting the hand on or off the grip (at grab and release), and the rare
+voltage-limited branch of an actuator (the scalar actuator's own method). When MuJoCo resets
+a diverged state inside the pool its warning is not seen here: the reset is detected by the
+time going back (``termination`` then says so, in other words than the scalar message).
+
+May import: base, magnetics, actuator, plant, pilot, haptics, scenarios, sim, MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from .actuator import ActuatorUnstable
+from .base.params import Drive, Timing
+from .base.signals import SIMULATED
+from .base.units import ACTUATORS, AXES
+from .magnetics.torque_map import TorqueMap
+from .scenarios import Scenario
+from .sim import CHUNK, Simulation
+
+_PHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+_CONTROL = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
+_AXIS_OF = np.array([0, 0, 1, 1])   # the axis of each actuator (pitch_a, pitch_b, roll_a, roll_b)
+
+
+def _offset(model: mujoco.MjModel, bit: mujoco.mjtState) -> int:
+    """Where a state component starts in a full-physics state vector."""
+    below = sum(int(b) for b in mujoco.mjtState.__members__.values()
+                if int(b) < int(bit) and int(b) & _PHYSICS and bin(int(b)).count("1") == 1)
+    return mujoco.mj_stateSize(model, below)
+
+
+class BatchSimulation:
+    """N simulations of ``scenario`` (the arguments of :class:`~.sim.Simulation`) stepped
+    together; ``nthread``: MuJoCo's pool (None: the machine's cores, 0: this thread).
+
+    :meth:`reset` (a list of generators, one per stick, or a dict {index: generator} for some)
+    and :meth:`step` ((N, 2) torque demands, N m, pitch and roll) as the scalar ones;
+    :attr:`values` maps every simulated signal to an (N,) or (N, n) array (per axis: pitch,
+    roll; per actuator: pitch_a, pitch_b, roll_a, roll_b), ``termination`` a list of strings.
+    """
+
+    def __init__(self, scenario: Scenario, n: int, timing: Timing = Timing(),
+                 torque_map: str | Path | TorqueMap | None = None, drive: Drive | None = None,
+                 ideal_current_loop: bool = False, mjcf: str | Path | None = None,
+                 nthread: int | None = None):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= 100_000:
+            raise ValueError(f"n = {n!r}: expected a whole number of sticks, 1 to 100000")
+        if nthread is not None and (isinstance(nthread, bool) or not isinstance(nthread, int)
+                                    or not 0 <= nthread <= 256):
+            raise ValueError(f"nthread = {nthread!r}: expected None or 0 to 256 threads")
+        first = Simulation(scenario, timing, torque_map, drive, ideal_current_loop, mjcf)
+        self.sims = [first] + [Simulation(scenario, timing, first.torque_map, first.drive,
+                                          ideal_current_loop, mjcf) for _ in range(n - 1)]
+        self.n, self.scenario, self.timing = int(n), scenario, timing
+        self.n_steps, self.axes, self.torque_limit = first.n_steps, first.axes, first.torque_limit
+        self._pilot = scenario.pilot is not None
+        self._loop = scenario.local_loop is not None
+        self.nthread = min(os.cpu_count() or 1, n) if nthread is None else nthread
+        self._pool = mujoco.rollout.Rollout(nthread=self.nthread)
+        self._ready = False
+        self.k = np.full(n, -1)
+        self.values: dict[str, Any] = {}
+
+    def close(self) -> None:
+        """Stop MuJoCo's thread pool."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+
+    # --- layout, once the first plant exists ---------------------------------------------
+    def _layout(self) -> None:
+        n, plant = self.n, self.sims[0].plant
+        m = plant.model
+        self._models = [None] * n
+        self._datas = [mujoco.MjData(m) for _ in range(max(1, self.nthread))]
+        self._nstate = mujoco.mj_stateSize(m, _PHYSICS)
+        self._ncontrol = mujoco.mj_stateSize(m, _CONTROL)
+        q0 = _offset(m, mujoco.mjtState.mjSTATE_QPOS)
+        v0 = _offset(m, mujoco.mjtState.mjSTATE_QVEL)
+        self._qidx = np.array([q0 + a for a in plant._qadr])
+        self._vidx = np.array([v0 + a for a in plant._vadr])
+        self._tidx = _offset(m, mujoco.mjtState.mjSTATE_TIME)
+        self._cidx = np.array(plant._ctrl)                 # ctrl of each actuator
+        self._fidx = m.nu + np.array(plant._vadr)          # qfrc_applied of each axis
+        self._qadr = plant._qadr
+        self.state = np.zeros((n, self._nstate))
+        self.control = np.zeros((n, plant.n_sub, self._ncontrol))
+        self._out = np.zeros((n, plant.n_sub, self._nstate))
+        self._sensors = np.zeros((n, plant.n_sub, m.nsensordata))
+        acts = plant.actuators   # constants per actuator, (4,): a fault is one more array
+        c = {name: np.array([getattr(a, name) for a in acts], dtype=float) for name in (
+            "kt", "i_max", "r20", "alpha_cu", "pole_pairs", "_a", "_mean", "_ell_dt",
+            "_vmax2", "_cool", "_dt_c", "_ambient", "ke")}
+        c["L"] = np.array([a.drive.phase_inductance for a in acts])
+        self._c = c
+        self._ideal = acts[0].ideal
+        self._compensate = acts[0]._compensate
+        self._torque_free = np.array([a._idle_torque_free for a in acts])
+        self._map = acts[0].map
+        self.d = plant.d
+        self.n_sub = plant.n_sub
+        self.winding_limit = plant.winding_limit
+        self.magnets_hot = plant.magnets_hot
+        self.grip_arm = plant.grip_arm
+        z2, z4 = np.zeros((n, 2)), np.zeros((n, 4))
+        self.angles, self.rates, self.applied, self.hand_torque = z2, z2.copy(), z2.copy(), z2.copy()
+        self.demand, self.applied_load = z2.copy(), z2.copy()
+        self.i_q, self.i_mean, self.temperature, self.torque = z4, z4.copy(), z4.copy(), z4.copy()
+        self.current_limited = np.zeros((n, 4), dtype=np.int64)
+        self.voltage_limited = np.zeros((n, 4), dtype=np.int64)
+        self.idle = np.zeros((n, 4), dtype=bool)
+        self.buffer = np.zeros((n, max(self.d, 1), 2))
+        self.saturated = np.zeros(n, dtype=np.int64)
+        self.sat_flag = np.zeros(n, dtype=bool)
+        self.over = np.zeros(n, dtype=np.int64)
+        self.end = np.full(n, self.n_steps)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.termination = [""] * n
+        self.held = np.full(n, -1)   # the hand: -1 not yet set, 0 off, 1 on
+        width = min(CHUNK, self.n_steps + 1)
+        self.k0 = np.zeros(n, dtype=np.int64)
+        self.k1 = np.zeros(n, dtype=np.int64)
+        self._ref = np.zeros((n, width, 4))
+        self._load = np.zeros((n, width, 2))
+        self._noise = np.zeros((n, width, 4))
+        if self._pilot:
+            self._hand = np.zeros((n, width, 2, 5))
+            self._holds = np.zeros((n, width), dtype=bool)
+        if self._loop:
+            self._cmd = np.zeros((n, width, 4))
+            self._local = z2.copy()
+            self._render = {name: z2.copy() for name in
+                            ("local_torque", "feel_command", "passivity_energy")}
+            self._overridden = np.zeros((n, 2), dtype=bool)
+        self._ready = True
+
+    # --- episode -------------------------------------------------------------------------
+    def reset(self, rngs) -> None:
+        """Reset the sticks given: ``rngs`` a list of N generators, or {index: generator}."""
+        items = rngs.items() if isinstance(rngs, dict) else enumerate(rngs)
+        items = list(items)
+        if not isinstance(rngs, dict) and len(items) != self.n:
+            raise ValueError(f"reset: {len(items)} generators for {self.n} sticks")
+        for i, rng in items:
+            sim = self.sims[i]
+            sim.reset(rng)
+            if not self._ready:
+                self._layout()
+            self._take(i, sim)
+        self._update(stepped=False)
+
+    def _take(self, i: int, sim: Simulation) -> None:
+        """Stick i from its just-reset scalar simulation."""
+        plant = sim.plant
+        self._models[i] = plant.model
+        mujoco.mj_getState(plant.model, plant.data, self.state[i], _PHYSICS)
+        self.control[i] = 0.0
+        self.k[i], self.end[i] = 0, sim.n_steps
+        self.terminated[i], self.termination[i] = False, ""
+        self.angles[i], self.rates[i] = plant.angles, plant.rates
+        self.applied[i] = self.hand_torque[i] = self.demand[i] = 0.0
+        for arr in (self.i_q, self.i_mean, self.torque, self.current_limited,
+                    self.voltage_limited):
+            arr[i] = 0
+        self.temperature[i] = self._c["_ambient"]
+        self.idle[i] = self._torque_free
+        self.buffer[i] = 0.0
+        self.saturated[i] = self.over[i] = 0
+        self.sat_flag[i] = False
+        self.held[i] = -1
+        self._chunk(i, 0)
+        self.applied_load[i] = self._load[i, 0]
+        if self._loop:
+            self._local[i] = 0.0
+            self._read_render(i)
+
+    def _chunk(self, i: int, k0: int) -> None:
+        """Stick i's schedule, noise and grip from k0, as its scalar simulation made them."""
+        sim = self.sims[i]
+        if k0:
+            sim._chunk(k0)
+        n = sim._k1 - sim._k0
+        self.k0[i], self.k1[i] = sim._k0, sim._k1
+        self._ref[i, :n] = sim._ref
+        self._load[i, :n] = sim._load
+        self._noise[i, :n] = sim._noise if sim._noise is not None else 0.0
+        if self._pilot:
+            self._holds[i, :n] = [h is not None for h in sim._hand]
+            self._hand[i, :n] = [h if h is not None else ((0.0,) * 5,) * 2 for h in sim._hand]
+        if self._loop:
+            self._cmd[i, :n] = sim._cmd
+
+    def _read_render(self, i: int) -> None:
+        r = self.sims[i]._render
+        self._render["local_torque"][i] = r.applied
+        self._render["feel_command"][i] = r.command
+        self._render["passivity_energy"][i] = r.observed
+        self._overridden[i] = r.overridden
+
+    def step(self, u: np.ndarray) -> None:
+        """One control period of every stick under ``u`` ((N, 2) torque demands, N m; 0 for
+        an axis the scenario does not control). A stick past its end is stepped too (its
+        values then mean nothing): reset it."""
+        n, c, ar = self.n, self._c, np.arange(self.n)
+        idx = np.minimum(self.k - self.k0, self._ref.shape[1] - 1)
+        lim = self.torque_limit
+        u = np.array(u, dtype=float)
+        self.demand = u.copy()
+        over = (u > lim) | (u < -lim)
+        self.sat_flag = over.any(axis=1)
+        self.saturated += self.sat_flag
+        u = np.where(u > lim, lim, np.where(u < -lim, -lim, u))
+        self.applied_load = load = self._load[ar, idx]
+        if self._loop:   # the local loop, per stick, from the values after the last period
+            v = self.values
+            for i in range(n):
+                self._local[i] = self.sims[i]._render.step(
+                    tuple(v["measured_angle"][i].tolist()), tuple(v["measured_rate"][i].tolist()),
+                    tuple(self._cmd[i, idx[i]].tolist()), tuple(v["pilot_torque"][i].tolist()))
+                self._read_render(i)
+        if self._pilot:
+            holds = self._holds[ar, idx]
+            for i in np.flatnonzero(holds != self.held):
+                sim = self.sims[i]
+                sim.plant.set_hand(bool(holds[i]), sim.realized.pilot.impedance_per_axis)
+                self.held[i] = holds[i]
+        if self.d:
+            head = self.k % self.d
+            delayed = self.buffer[ar, head].copy()
+            self.buffer[ar, head] = u
+        else:
+            delayed = u
+        if self._loop:
+            delayed = delayed + self._local
+        self.applied = delayed
+        self._why: dict[int, str] = {}   # sticks whose actuator model went unstable
+        self._actuators(delayed)
+        ctrl = self.control
+        ctrl[:, :, self._cidx] = self.torque[:, None, :]   # (the ctrl an idle actuator holds)
+        if self._pilot:
+            hand = self._hand[ar, idx]   # (N, 2, 5): K, B, theta_i, omega_i, F per axis
+            for i in np.flatnonzero(holds):
+                self._models[i].qpos_spring[self._qadr] = hand[i, :, 2]
+            frc = np.where(holds[:, None], hand[:, :, 4] + hand[:, :, 1] * hand[:, :, 3], 0.0)
+            frc = frc - load
+            if not holds.all():
+                frc = np.where(holds[:, None], frc, -load)
+        else:
+            frc = -load
+        ctrl[:, :, self._fidx] = frc[:, None, :]
+        a0, w0, t0 = self.angles, self.rates, self.state[:, self._tidx].copy()
+        self._pool.rollout(self._models, self._datas, self.state, ctrl, control_spec=_CONTROL,
+                           skip_checks=True, nstep=self.n_sub, state=self._out,
+                           sensordata=self._sensors)
+        self.state[:] = self._out[:, -1]
+        self.k += 1
+        self.angles = a1 = self.state[:, self._qidx]
+        self.rates = w1 = self.state[:, self._vidx]
+        if self._pilot:
+            kk, bb, th, om, ff = (hand[:, :, j] for j in range(5))
+            torque = kk * (th - 0.5 * (a0 + a1)) + bb * (om - 0.5 * (w0 + w1)) + ff
+            self.hand_torque = np.where(holds[:, None], torque, 0.0)
+        x = a1.sum(axis=1) + w1.sum(axis=1)
+        bad = ~np.isfinite(x) | (self.state[:, self._tidx] <= t0)
+        for i, why in self._why.items():   # (the plant does not step MuJoCo then)
+            if not self.terminated[i]:
+                self._diverge(i, why)
+        for i in np.flatnonzero(bad & ~self.terminated):
+            self._diverge(i, "mujoco_instability: MuJoCo reset a NaN, infinite or huge state"
+                          if math.isfinite(x[i]) else
+                          f"non_finite_state: angle {tuple(a1[i].tolist())}, rate "
+                          f"{tuple(w1[i].tolist())}")
+        for i in np.flatnonzero((self.k >= self.k1) & (self.k <= self.n_steps)
+                                & ~self.terminated):
+            self._chunk(i, int(self.k[i]))
+        self._update(stepped=True)
+
+    def _diverge(self, i: int, why: str) -> None:
+        t0 = (self.k[i] - 1) * self.timing.control_period
+        self.terminated[i], self.end[i] = True, self.k[i]
+        self.termination[i] = f"{why}, in the period from t = {t0:.6g} s"
+        self.angles[i] = self.rates[i] = self.hand_torque[i] = math.nan
+
+    def _actuators(self, applied: np.ndarray) -> None:
+        """The PMSM step of :class:`~.actuator.PMSM` on (N, 4) arrays; an axis under zero
+        demand whose two actuators are idle is not stepped (as the plant does)."""
+        c = self._c
+        demand = 0.5 * applied[:, _AXIS_OF]
+        theta = self.angles[:, _AXIS_OF]
+        omega = self.rates[:, _AXIS_OF]
+        idle_axis = self.idle[:, 0::2] & self.idle[:, 1::2]
+        step = ((applied != 0.0) | ~idle_axis)[:, _AXIS_OF]
+        temp, i0, i_max = self.temperature, self.i_q, c["i_max"]
+        if self._compensate:
+            kt = self._map.lookup_array(theta, np.broadcast_to(i_max, theta.shape)) / i_max
+        else:
+            kt = c["kt"]
+        i_ref = demand / kt
+        hi, lo = i_ref > i_max, i_ref < -i_max
+        self.current_limited += step & (hi | lo)
+        i_ref = np.where(hi, i_max, np.where(lo, -i_max, i_ref))
+        res = c["r20"] * (1 + c["alpha_cu"] * (temp - 20.0))
+        if self._ideal:
+            i1 = i_mean = i_ref
+        else:
+            i1 = i_ref + (i0 - i_ref) * c["_a"]
+            i_mean = i_ref + (i0 - i_ref) * c["_mean"]
+            e = c["ke"] * omega
+            v_q = res * i_mean + c["_ell_dt"] * (i1 - i0) + e
+            v_d = c["pole_pairs"] * omega * c["L"] * i_mean
+            for i, j in zip(*np.nonzero(step & (v_q * v_q + v_d * v_d > c["_vmax2"]))):
+                self.voltage_limited[i, j] += 1
+                act = self.sims[i].plant.actuators[j]   # the scalar branch, its own method
+                try:
+                    i1[i, j], i_mean[i, j] = act._voltage_limited(
+                        float(i0[i, j]), float(i_ref[i, j]), float(v_q[i, j]),
+                        float(v_d[i, j]), float(e[i, j]), float(res[i, j]))
+                except ActuatorUnstable as exc:
+                    self._why.setdefault(int(i), f"actuator_instability: {exc}")
+        new_temp = temp + c["_dt_c"] * (1.5 * res * i_mean * i_mean
+                                        - (temp - c["_ambient"]) * c["_cool"])
+        torque = self._map.lookup_array(theta, i_mean)
+        self.i_q = np.where(step, i1, i0)
+        self.i_mean = np.where(step, i_mean, self.i_mean)
+        self.temperature = np.where(step, new_temp, temp)
+        self.idle = np.where(step, (i1 == 0.0) & (new_temp == c["_ambient"]) & self._torque_free,
+                             self.idle)
+        self.torque = np.where(step, torque, self.torque)
+
+    def _update(self, stepped: bool) -> None:
+        """:attr:`values` after a reset or a step: how each declared signal is computed (as
+        :meth:`Simulation._update <sidestick_env.sim.Simulation._update>` does)."""
+        ar = np.arange(self.n)
+        idx = np.minimum(self.k - self.k0, self._ref.shape[1] - 1)
+        ref, nz = self._ref[ar, idx], self._noise[ar, idx]
+        temps = self.temperature
+        hot = (temps > self.winding_limit).sum(axis=1)
+        if stepped:   # the periods that end with a winding above its limit, counted
+            self.over += hot
+        angle, rate = self.angles, self.rates
+        if self.terminated.any():
+            angle, rate = angle.copy(), rate.copy()
+        hand = self.hand_torque
+        v = {
+            "time": self.k * self.timing.control_period,
+            "angle": angle,
+            "rate": rate,
+            "measured_angle": np.stack([angle[:, 0] + nz[:, 0], angle[:, 1] + nz[:, 2]], 1),
+            "measured_rate": np.stack([rate[:, 0] + nz[:, 1], rate[:, 1] + nz[:, 3]], 1),
+            "reference": ref[:, 0::2].copy(),
+            "reference_rate": ref[:, 1::2].copy(),
+            "demand": self.demand.copy(),
+            "applied": self.applied.copy(),
+            "delivered_torque": self.torque[:, 0::2] + self.torque[:, 1::2],
+            "load_torque": self.applied_load.copy(),
+            "actuator_torque": self.torque.copy(),
+            "i_q": self.i_mean.copy(),
+            "temperature": temps.copy(),
+            "saturated": self.sat_flag.copy(),
+            "saturation_count": self.saturated.copy(),
+            "current_limited": self.current_limited.sum(axis=1),
+            "voltage_limited": self.voltage_limited.sum(axis=1),
+            "pilot_torque": hand.copy(),
+            "grip_force": hand / self.grip_arm,
+            "local_torque": self._render["local_torque"].copy() if self._loop else np.zeros((self.n, 2)),
+            "feel_command": self._render["feel_command"].copy() if self._loop else np.zeros((self.n, 2)),
+            "passivity_energy": (self._render["passivity_energy"].copy() if self._loop
+                                 else np.zeros((self.n, 2))),
+            "overridden": self._overridden.copy() if self._loop else np.zeros((self.n, 2), bool),
+            "over_temperature": self.over.copy(),
+            "magnet_over_temperature": self.k * self.magnets_hot,
+            "termination": list(self.termination),
+        }
+        assert list(v) == [s.name for s in SIMULATED]
+        self.values = v
+
+    @property
+    def done(self) -> np.ndarray:
+        """Per stick: the scenario's duration has elapsed."""
+        return self.k >= self.n_steps
+
+    def observation(self, axes: list[int]) -> np.ndarray:
+        """(N, 4 n_axes): measured angle, rate, reference, reference rate per axis given."""
+        v = self.values
+        cols = [v[name][:, i] for i in axes for name in
+                ("measured_angle", "measured_rate", "reference", "reference_rate")]
+        return np.stack(cols, axis=1)
