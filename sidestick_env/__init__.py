@@ -30,6 +30,7 @@ def _register(gymnasium) -> None:
         # The env enforces reset-before-step itself and passes gymnasium's check_env (tests), so
         # make() need not wrap it in OrderEnforcing and PassiveEnvChecker at every step.
         gymnasium.register(id="Sidestick-v0", entry_point="sidestick_env.env:SidestickEnv",
+                           vector_entry_point="sidestick_env.vector:SidestickVectorEnv",
                            order_enforce=False, disable_env_checker=True)
 
 
@@ -39,6 +40,8 @@ wrapt.register_post_import_hook(_register, "gymnasium")
 _LAZY = {
     "SidestickEnv": "sidestick_env.env",
     "Simulation": "sidestick_env.sim",
+    "BatchSimulation": "sidestick_env.batch",
+    "SidestickVectorEnv": "sidestick_env.vector",
     "Trajectory": "sidestick_env.experiments.episode",
     "run_episode": "sidestick_env.experiments.episode",
     "RerunRecorder": "sidestick_env.experiments.recorder",
