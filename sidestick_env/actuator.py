@@ -24,6 +24,7 @@ May import: base, magnetics.
 
 from __future__ import annotations
 
+import functools
 import math
 
 from .magnetics.design import ActuatorDesign
@@ -39,6 +40,19 @@ class ActuatorUnstable(ArithmeticError):
     figures); raised only from the rare voltage-limited branch, so the hot loop pays nothing."""
 
 
+@functools.lru_cache(maxsize=16)
+def design_of(torque_map: TorqueMap) -> ActuatorDesign:
+    """The design a map records (the reference design if none), read once per map."""
+    return torque_map.actuator_design() or ActuatorDesign()
+
+
+@functools.lru_cache(maxsize=16)
+def _torque_free(torque_map: TorqueMap) -> bool:
+    """No torque at zero current anywhere on the map (no cogging: an ironless winding)."""
+    limit = torque_map.kt_nominal * torque_map.rated_current
+    return max(abs(torque_map(t, 0.0)) for t in torque_map.theta.tolist()) <= 1e-12 * limit
+
+
 class PMSM:
     """One actuator. ``ideal=True`` makes the current loop ideal (i_q = i_q_ref, no voltage
     limit, no lag); the torque still comes from the map."""
@@ -48,7 +62,7 @@ class PMSM:
         self.drive = drive
         self.dt = dt
         self.ideal = ideal
-        design = torque_map.actuator_design() or ActuatorDesign()
+        design = design_of(torque_map)
         self.kt = torque_map.kt_nominal
         self.i_max = torque_map.rated_current
         self.torque_limit = self.kt * self.i_max
@@ -72,8 +86,7 @@ class PMSM:
         # with no torque at zero current (no cogging: ironless winding), an idle actuator (no
         # current, at ambient) under zero demand delivers exactly zero and stays idle, so the
         # plant need not step it
-        zero = [abs(torque_map(t, 0.0)) for t in torque_map.theta.tolist()]
-        self._idle_torque_free = max(zero) <= 1e-12 * self.torque_limit
+        self._idle_torque_free = _torque_free(torque_map)
         self.reset()
 
     def reset(self) -> None:

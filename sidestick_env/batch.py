@@ -74,6 +74,8 @@ class BatchSimulation:
         first = Simulation(scenario, timing, torque_map, drive, ideal_current_loop, mjcf)
         self.sims = [first] + [Simulation(scenario, timing, first.torque_map, first.drive,
                                           ideal_current_loop, mjcf) for _ in range(n - 1)]
+        for sim in self.sims:
+            sim.lists = False   # the batch reads the schedule as arrays
         self.n, self.scenario, self.timing = int(n), scenario, timing
         self.n_steps, self.axes, self.torque_limit = first.n_steps, first.axes, first.torque_limit
         self._pilot = scenario.pilot is not None
@@ -204,14 +206,15 @@ class BatchSimulation:
             sim._chunk(k0)
         n = sim._k1 - sim._k0
         self.k0[i], self.k1[i] = sim._k0, sim._k1
-        self._ref[i, :n] = sim._ref
-        self._load[i, :n] = sim._load
-        self._noise[i, :n] = sim._noise if sim._noise is not None else 0.0
+        arrays = sim.arrays
+        self._ref[i, :n] = arrays["ref"]
+        self._load[i, :n] = arrays["load"]
+        self._noise[i, :n] = arrays["noise"] if arrays["noise"] is not None else 0.0
         if self._pilot:
             self._holds[i, :n] = [h is not None for h in sim._hand]
             self._hand[i, :n] = [h if h is not None else ((0.0,) * 5,) * 2 for h in sim._hand]
         if self._loop:
-            self._cmd[i, :n] = sim._cmd
+            self._cmd[i, :n] = arrays["cmd"]
 
     def _read_render(self, i: int) -> None:
         r = self.sims[i]._render

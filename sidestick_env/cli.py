@@ -337,6 +337,39 @@ def cmd_codesign(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Monte Carlo: seeded episodes per controller, their distributions and histograms."""
+    from .base.files import batch, write
+    from .base.tables import table
+    from .experiments import sweep
+    from .experiments.metrics import METRICS
+
+    out = check_folder(args.out, "--out")
+    check_writable(out / "sweep.json", "--out")
+    result = sweep.sweep(args.scenario, args.controllers, args.episodes, seed=args.seed,
+                         batch=args.batch, workers=args.workers, scheduler=args.scheduler)
+    for name, v in result["controllers"].items():
+        rows = []
+        for key, d in v["summary"].items():
+            label, unit = METRICS[key]
+            if key == "terminated":
+                rows.append([label, "", d["count"], "", "", "", "", ""])
+            else:
+                rows.append([label, unit, d.get("mean"), d.get("p5"), d.get("p50"), d.get("p95"),
+                             d.get("worst"), d["missing"]])
+        print(f"\n== {name}: {result['episodes']} '{result['scenario']}' episodes, seeds "
+              f"{result['seeds'][0]} to {result['seeds'][1]}")
+        print(table(["metric", "unit", "mean", "p5", "p50", "p95", "worst", "missing"], rows))
+    with batch():
+        written = [write(out / "sweep.json", result, indent=1),
+                   sweep.histograms(result, out / "sweep_histograms.png")]
+    print(f"\n{result['episodes'] * len(result['controllers'])} episodes in "
+          f"{result['seconds']:.1f} s ({result['engine']}); wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
 def controllers_registry() -> dict:
     import controllers
 
@@ -379,6 +412,24 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--seed", type=SEED, default=0, help="an integer >= 0")
     cp.add_argument("--rrd", default=None, help="also write a rerun recording of every run here")
     cp.set_defaults(func=cmd_compare)
+
+    from .experiments.sweep import MAX_BATCH, MAX_EPISODES
+
+    wp = sub.add_parser("sweep", help="Monte Carlo: seeded episodes per controller, "
+                        "distributions and histograms (serial, or on Dask)")
+    wp.add_argument("--scenario", default="random")
+    wp.add_argument("--controllers", nargs="+", default=["lqr"])
+    wp.add_argument("--episodes", type=whole(1, MAX_EPISODES), default=100, metavar="N",
+                    help="episodes per controller (seeds SEED to SEED + N - 1)")
+    wp.add_argument("--seed", type=SEED, default=0, help="an integer >= 0")
+    wp.add_argument("--batch", type=whole(1, MAX_BATCH), default=250,
+                    help="episodes stepped together per task (does not change the results)")
+    wp.add_argument("--workers", type=whole(1, 256), default=1,
+                    help="> 1: a Dask LocalCluster of this many worker processes")
+    wp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    wp.add_argument("--out", default="results", help="folder for sweep.json and histograms")
+    wp.set_defaults(func=cmd_sweep)
 
     fp = sub.add_parser("feel", help="the haptics: force feel, release, back-drive, passivity")
     fp.add_argument("--out", default="results", help="folder for feel.json and figures")

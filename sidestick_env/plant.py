@@ -26,11 +26,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .actuator import PMSM, ActuatorUnstable
+from .actuator import PMSM, ActuatorUnstable, design_of
 from .base.assets import MJCF
 from .base.params import Drive, Timing, check_fields
 from .base.units import ACTUATORS, AXES
-from .magnetics.design import ActuatorDesign
 from .magnetics.torque_map import TorqueMap
 
 _MOVING_BODIES = ("roll_frame", "stick")  # the hand is set by hand_mass, not scaled
@@ -192,7 +191,7 @@ class Plant:
         self.n_sub = timing.substeps
         self.d = timing.delay_steps
         # a map without a design (TorqueMap.linear) drives the reference design's rotors
-        self.rotor = rotor_key(torque_map.actuator_design() or ActuatorDesign())
+        self.rotor = rotor_key(design_of(torque_map))
         self.model = build_model(changes, mjcf, timing.physics_dt, visual=False, rotor=self.rotor)
         self.data = mujoco.MjData(self.model)
         self._mjcf = mjcf

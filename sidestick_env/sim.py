@@ -51,9 +51,9 @@ CHUNK = 4096   # control periods of schedule and noise made at a time (memory bo
 NAMES = tuple(s.name for s in SIMULATED)
 
 
-def _rows(sample: dict[str, np.ndarray], parts: tuple[str, ...]) -> list[list[float]]:
+def _rows(sample: dict[str, np.ndarray], parts: tuple[str, ...]) -> np.ndarray:
     """Per period, the sampled values of every axis in the order of AXES, then of parts."""
-    return np.stack([sample[f"{a}_{x}"] for a in AXES for x in parts], axis=1).tolist()
+    return np.stack([sample[f"{a}_{x}"] for a in AXES for x in parts], axis=1)
 
 
 class Simulation:
@@ -94,6 +94,7 @@ class Simulation:
         self.realized: Scenario | None = None
         self._noise_rng: np.random.Generator | None = None
         self._truth: dict[str, tuple[float, float]] | None = None
+        self.lists = True   # the schedule as Python lists for step() (a batch reads arrays)
         if scenario.randomize is None:
             self._build(scenario)
         self.k = -1
@@ -126,7 +127,8 @@ class Simulation:
         if self._render is not None:
             self._render.reset()
         self._held = None   # the hand and arm are set at the first step
-        self._update((0.0, 0.0), False)
+        if self.lists:   # (a batch's simulation: the batch makes the values)
+            self._update((0.0, 0.0), False)
 
     def step(self, u_pitch: float, u_roll: float) -> None:
         """One control period under the torque demands (N m) of both axes (0 for an axis the
@@ -227,7 +229,7 @@ class Simulation:
         if loop is None or render is None or render.spec is not loop:   # (else reset later)
             self._render = None if loop is None else Renderer(loop, self.timing.control_period)
         self._chunk(0)
-        self._applied_load = self._load[0]
+        self._applied_load = self._load[0] if self.lists else None
 
     def _chunk(self, k0: int) -> None:
         """Schedule, pilot's grip and noise of periods k0 to k0 + CHUNK (at most to n_steps),
@@ -237,27 +239,33 @@ class Simulation:
         scenario = self.realized
         cached = getattr(self, "_schedule", None)
         if cached is not None and cached[0] is scenario and cached[1] == k0:
-            self._hand, self._cmd, self._ref, self._load = cached[2]   # (read-only lists)
+            self._hand, self._cmd, self._ref, self._load, self.arrays = cached[2]   # read-only
         else:
             t = np.arange(k0, k1) * self.timing.control_period
             self._hand = scenario.pilot.grip(t) if scenario.pilot is not None else None
-            self._cmd = None
-            if scenario.local_loop is not None:
-                c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
-                self._cmd = _rows(c, ("ref", "ref_rate"))
             s = scenario.sample(t)
             # per step k: (pitch ref, ref rate, roll ref, ref rate) and (pitch, roll) load
-            self._ref = _rows(s, ("ref", "ref_rate"))
-            self._load = [tuple(x) for x in _rows(s, ("load",))]
+            ref, load, cmd = _rows(s, ("ref", "ref_rate")), _rows(s, ("load",)), None
+            if scenario.local_loop is not None:
+                c = scenario.sample(t - self.timing.delay)   # the command after the t_d path
+                cmd = _rows(c, ("ref", "ref_rate"))
+            self.arrays = {"ref": ref, "load": load, "cmd": cmd}   # (what a batch reads)
+            self._ref = self._load = self._cmd = None
+            if self.lists:   # the hot loop reads Python floats
+                self._ref, self._load = ref.tolist(), [tuple(x) for x in load.tolist()]
+                self._cmd = cmd.tolist() if cmd is not None else None
             # an unchanged scenario's first chunk is kept: the next reset need not remake it
-            self._schedule = (scenario, k0, (self._hand, self._cmd, self._ref, self._load))
+            self._schedule = (scenario, k0, (self._hand, self._cmd, self._ref, self._load,
+                                             self.arrays))
         self._noise = None
+        self.arrays = dict(self.arrays, noise=None)
         if self._noise_rng is not None:
             noise = scenario.noise
             z = self._noise_rng.standard_normal((k1 - k0, 2 * len(AXES)))
             z[:, 0::2] *= noise.angle
             z[:, 1::2] *= noise.rate
-            self._noise = z.tolist()
+            self.arrays = dict(self.arrays, noise=z)
+            self._noise = z.tolist() if self.lists else None
         self._k0, self._k1 = k0, k1
 
     # --- models --------------------------------------------------------------------------

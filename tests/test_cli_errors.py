@@ -47,6 +47,10 @@ USER_ERRORS = [
     ["design", "optimize", "--starts", "0"], ["design", "optimize", "--starts", "-3"],
     ["design", "optimize", "--max-mass", "-1"], ["design", "optimize", "--sweep", "-1"],
     ["design", "optimize", "--seed", "-1"], ["design", "optimize", "--design", "{misprint}"],
+    # sweep
+    ["sweep", "--episodes", "0"], ["sweep", "--episodes", "x"], ["sweep", "--batch", "0"],
+    ["sweep", "--workers", "0"], ["sweep", "--seed", "-1"], ["sweep", "--controllers", "pid"],
+    ["sweep", "--scenario", "moon"], ["sweep", "--out", "{file}"],
     # the command itself
     [], ["fly"], ["design"], ["run", "extra"],
 ]
@@ -69,7 +73,7 @@ def paths(tmp_path) -> dict[str, str]:
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Any simulation (an episode, a torque map, an optimisation) fails the test."""
-    from sidestick_env.experiments import compare, episode, feel
+    from sidestick_env.experiments import compare, episode, feel, sweep
     from sidestick_env.magnetics import field3d, optimize
 
     def ran(*args, **kwargs):
@@ -80,6 +84,7 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(field3d, "torque_map", ran)
     monkeypatch.setattr(optimize, "optimize", ran)
     monkeypatch.setattr(feel, "run", ran)
+    monkeypatch.setattr(sweep, "run_batch", ran)
 
 
 @pytest.mark.parametrize("argv", USER_ERRORS, ids=lambda a: " ".join(a) or "(none)")

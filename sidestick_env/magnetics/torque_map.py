@@ -8,6 +8,8 @@ through :class:`TorqueMap`; ``sidestick design map`` writes it.
 
 from __future__ import annotations
 
+import functools
+
 import json
 import math
 import re
@@ -171,9 +173,10 @@ class TorqueMap:
         th = self.theta[np.abs(self.theta) <= self.travel + 1e-12]
         return th if th.size >= 121 else np.linspace(-self.travel, self.travel, 121)
 
-    @property
+    @functools.cached_property
     def kt_nominal(self) -> float:
-        """Mean torque constant over the travel at rated current, N m/A (the drive's Kt)."""
+        """Mean torque constant over the travel at rated current, N m/A (the drive's Kt;
+        computed once per map)."""
         return float(np.mean(self.kt(self._travel_grid())))
 
     @property

@@ -1,0 +1,231 @@
+"""Monte Carlo sweeps: many seeded episodes per controller, in batches, on one core or a cluster.
+
+Episode ``seed + k`` of a sweep is the episode ``run_episode(env, policy, seed=seed + k)``
+would run (the same draw from the environment's generator, to 1e-9: the batched engine,
+:mod:`..batch`, mirrors the scalar one), and its result does not depend on the engine: a batch
+of B episodes is B independent rows of the same arithmetic, so the metrics are bit-identical
+whatever the batch size, the number of workers and where they run (test). A sweep is cut into
+tasks of ``batch`` episodes of one controller; ``workers`` > 1 runs them on a Dask distributed
+``LocalCluster`` this process starts, ``scheduler`` on an existing Dask cluster
+(``tcp://host:8786``); otherwise here, one after another. Progress: tqdm, with an ETA.
+
+The result per controller: every metric of :mod:`.metrics` per episode, and its distribution
+(mean, percentiles, worst; a metric that is undefined in some episodes, e.g. a settling time
+never reached, counts those as ``missing``); :func:`histograms` draws them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+from ..base import files
+from ..base.params import Timing
+from ..base.signals import BY_NAME, COUNTS, STATE
+from ..base.units import AXES
+from ..scenarios import Scenario, get_scenario
+from .episode import Trajectory
+from .metrics import METRICS, compute
+
+MAX_EPISODES = 1_000_000
+MAX_BATCH = 4096
+PERCENTILES = (5, 50, 95)
+# what a sweep records of each period: what the metrics read
+RECORDED = ("time", "angle", "reference", "demand", "delivered_torque") + COUNTS
+
+
+def run_batch(scenario: str | Scenario, controller: str, seeds: Sequence[int],
+              timing: Timing = Timing(), nthread: int = 0) -> list[dict[str, Any]]:
+    """The metrics of one episode per seed, all stepped together (controller by registry
+    name). Episode i is ``run_episode`` of a ``Sidestick-v0`` of ``scenario`` seeded with
+    ``seeds[i]``, to 1e-9."""
+    import controllers
+    from controllers.batch import batched
+    from gymnasium.utils import seeding
+
+    from ..batch import BatchSimulation
+
+    scenario = get_scenario(scenario)
+    n = len(seeds)
+    sim = BatchSimulation(scenario, n, timing, nthread=nthread)
+    try:
+        sim.reset([seeding.np_random(int(s))[0] for s in seeds])
+        axes = [AXES.index(a) for a in sim.axes]
+        first = sim.sims[0]
+        policies = []
+        for a in sim.axes:   # one batch per controlled axis, as PerAxis does
+            policy = batched(controllers.make(controller), n)
+            policy.reset(first.nominal_model(a))
+            policy.observe_truth([s.true_model(a) for s in sim.sims])
+            policies.append(policy)
+        steps = sim.n_steps
+        rec = {name: np.empty((steps + 1, n) + np.shape(sim.values[name])[1:])
+               for name in RECORDED}
+        for name in RECORDED:
+            rec[name][0] = sim.values[name]
+        u = np.zeros((n, 2))
+        for k in range(steps):
+            # (a stick whose simulation diverged is past its end: its rows are dropped)
+            obs = np.where(sim.terminated[:, None], 0.0, sim.observation(axes))
+            for j, (i, policy) in enumerate(zip(axes, policies)):
+                u[:, i] = policy(obs[:, 4 * j:4 * j + 4])[:, 0]
+            sim.step(u)
+            for name in RECORDED:
+                rec[name][k + 1] = sim.values[name]
+        out = []
+        for i in range(n):
+            end = int(sim.end[i])
+            signals = {}
+            for name in RECORDED:
+                rows = rec[name][:end] if BY_NAME[name].at == STATE else rec[name][1:end + 1]
+                signals[name] = rows[:, i][:, axes] if rows.ndim == 3 else rows[:, i]
+            time_ = signals.pop("time")
+            meta = {"dt": timing.control_period, "delay": timing.delay,
+                    "termination": sim.termination[i] or None,
+                    **{c: int(signals.pop(c)[-1]) for c in COUNTS}}
+            traj = Trajectory(time=time_, signals=signals, scenario=sim.sims[i].realized,
+                              meta=meta)
+            out.append(compute(traj))
+        return out
+    finally:
+        sim.close()
+
+
+def _task(scenario: dict, controller: str, seeds: list[int], timing: dict) -> list[dict]:
+    """One task: a batch of episodes (plain arguments, so it travels to any worker)."""
+    return run_batch(Scenario.from_dict(scenario), controller, seeds, Timing(**timing))
+
+
+def _check(episodes: int, batch: int, workers: int) -> None:
+    for name, value, lo, hi in (("episodes", episodes, 1, MAX_EPISODES),
+                                ("batch", batch, 1, MAX_BATCH), ("workers", workers, 1, 256)):
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ValueError(f"{name} = {value!r}: allowed a whole number {lo} to {hi}")
+
+
+@contextmanager
+def _client(workers: int, scheduler: str | None) -> Iterator[Any]:
+    """A Dask client: to ``scheduler``, or to a LocalCluster of ``workers`` processes."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler, timeout="20s") as client:
+            yield client
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client
+
+
+def sweep(scenario: str | Scenario = "random", names: Sequence[str] = ("lqr",),
+          episodes: int = 100, seed: int = 0, batch: int = 250, workers: int = 1,
+          scheduler: str | None = None, timing: Timing = Timing(),
+          progress: bool = True) -> dict[str, Any]:
+    """``episodes`` seeded episodes (seeds ``seed`` to ``seed + episodes - 1``) per controller;
+    see the module docstring. Returns {"controllers": {name: {"episodes": [metrics...],
+    "summary": {metric: distribution}}}, ...}."""
+    import controllers
+    from tqdm import tqdm
+
+    scenario = get_scenario(scenario)
+    _check(episodes, batch, workers)
+    for name in names:
+        if name not in controllers.REGISTRY:
+            raise ValueError(f"unknown controller {name!r}; available: "
+                             f"{', '.join(controllers.REGISTRY)}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed = {seed!r}: expected an integer >= 0")
+    seeds = list(range(seed, seed + episodes))
+    jobs = [(c, seeds[k:k + batch]) for c in names for k in range(0, episodes, batch)]
+    plain = (scenario.to_dict(), {"control_period": timing.control_period,
+                                  "delay": timing.delay, "physics_dt": timing.physics_dt})
+    results: dict[int, list[dict]] = {}
+    t0 = time.perf_counter()
+    bar = tqdm(total=episodes * len(names), unit="episode", disable=not progress,
+               desc=f"sweep {scenario.name}")
+    engine = "serial"
+    try:
+        if workers > 1 or scheduler:
+            from dask.distributed import as_completed
+
+            engine = f"dask {scheduler}" if scheduler else f"dask LocalCluster x{workers}"
+            with _client(workers, scheduler) as client:
+                futures = {client.submit(_task, plain[0], c, s, plain[1], pure=False): j
+                           for j, (c, s) in enumerate(jobs)}
+                for future in as_completed(futures):
+                    j = futures[future]
+                    results[j] = future.result()
+                    bar.update(len(jobs[j][1]))
+        else:
+            for j, (c, s) in enumerate(jobs):
+                results[j] = run_batch(scenario, c, s, timing)
+                bar.update(len(s))
+    finally:
+        bar.close()
+    out: dict[str, Any] = {"scenario": scenario.name, "seeds": [seed, seed + episodes - 1],
+                           "episodes": episodes, "batch": batch, "engine": engine,
+                           "seconds": time.perf_counter() - t0, "controllers": {}}
+    for c in names:
+        runs = [m for j, (cc, _) in enumerate(jobs) if cc == c for m in results[j]]
+        out["controllers"][c] = {"episodes": runs, "summary": summarize(runs)}
+    return out
+
+
+def summarize(runs: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per numeric metric: mean, percentiles, worst (the value farthest from zero: every
+    metric is worse larger in magnitude), and how many episodes lack it; ``terminated`` as a
+    count."""
+    out = {}
+    for key in METRICS:
+        if key == "terminated":
+            out[key] = {"count": sum(1 for m in runs if m.get(key))}
+            continue
+        values = np.array([m[key] for m in runs if m.get(key) is not None], dtype=float)
+        row: dict[str, Any] = {"missing": len(runs) - values.size}
+        if values.size:
+            row["mean"] = float(values.mean())
+            row |= {f"p{p}": float(np.percentile(values, p)) for p in PERCENTILES}
+            row["worst"] = float(values[np.argmax(np.abs(values))])
+        out[key] = row
+    return out
+
+
+def histograms(result: dict[str, Any], path: str | Path,
+               keys: Sequence[str] = ("rms", "rms_delayed", "overshoot", "settling_time",
+                                      "disturbance_peak", "recovery_time", "effort",
+                                      "max_torque")) -> Path:
+    """One panel per metric, one histogram per controller (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .colors import hex_color
+
+    cols = 4
+    rows = math.ceil(len(keys) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
+    for ax, key in zip(axes.ravel(), keys):
+        label, unit = METRICS[key]
+        data = {c: np.array([m[key] for m in v["episodes"] if m.get(key) is not None], float)
+                for c, v in result["controllers"].items()}
+        finite = np.concatenate([d for d in data.values() if d.size] or [np.zeros(1)])
+        edges = np.histogram_bin_edges(finite, bins=30)
+        for c, d in data.items():
+            if d.size:
+                ax.hist(d, bins=edges, histtype="step", linewidth=1.5, label=c,
+                        color=hex_color(c))
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel(unit or "count")
+    for ax in axes.ravel()[len(keys):]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{result['episodes']} seeded '{result['scenario']}' episodes per controller "
+                 f"(seeds {result['seeds'][0]} to {result['seeds'][1]})")
+    fig.tight_layout()
+    return files.save_figure(fig, path)
