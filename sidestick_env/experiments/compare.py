@@ -30,6 +30,7 @@ AGREE = 1.5            # a paper figure is reproduced if ours is within this fac
 SAME = 0.05            # relative difference under which two figures count as the same
 HEAVY_OVERSHOOT = 10.0  # %, what "heavy overshoot" is taken to mean
 REACHED = 0.02         # the surface counts as reached when |sigma| <= 2 % of its peak
+SWEEP_BATCH = 250   # sweep episodes stepped together
 MAX_SWEEP = 10_000     # random episodes per controller at most (about 40 ms each)
 
 
@@ -100,20 +101,22 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
 
 def _sweep(comp: Comparison, names: Sequence[str], sweep: int, seed: int,
            progress: Callable[[int, int, str], None] | None) -> None:
-    """``sweep`` seeded ``random`` episodes per controller: mean and worst RMS."""
+    """``sweep`` seeded ``random`` episodes per controller (:func:`.sweep.run_batch`, in
+    batches): mean and worst RMS."""
+    from .sweep import run_batch
+
     comp.sweep = {}
     done = len(comp.runs)
-    env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
     for c in names:
-        rms, rms_d = [], []
-        policy = controllers.make(c)
-        for k in range(sweep):
-            done += 1
+        runs = []
+        for k in range(0, sweep, SWEEP_BATCH):
+            seeds = list(range(seed + k, seed + min(k + SWEEP_BATCH, sweep)))
             if progress:
-                progress(done, comp.planned, f"random sweep / {c} ({k + 1}/{sweep})")
-            m = metrics.compute(run_episode(env, policy, seed=seed + k))
-            rms.append(m["rms"])
-            rms_d.append(m["rms_delayed"])
+                progress(done + len(seeds), comp.planned,
+                         f"random sweep / {c} ({k + len(seeds)}/{sweep})")
+            runs += run_batch("random", c, seeds)
+            done += len(seeds)
+        rms, rms_d = [m["rms"] for m in runs], [m["rms_delayed"] for m in runs]
         comp.sweep[c] = {"runs": sweep, "seeds": [seed, seed + sweep - 1],
                          "rms_mean": float(np.mean(rms)), "rms_worst": float(np.max(rms)),
                          "rms_delayed_mean": float(np.mean(rms_d)),
