@@ -152,6 +152,8 @@ def _clip(u, lim):
 class BatchLQR:
     """:class:`~controllers.lqr.LQR` over N rows."""
 
+    needs_truth = False   # whether observe_truth is of any use (the oracle only)
+
     def __init__(self, policy: LQR, n: int):
         self.policy, self.n, self.name = policy, n, policy.name
         self.predictor = None
@@ -178,6 +180,8 @@ class BatchLQR:
 
 class BatchCamacho:
     """:class:`~controllers.camacho.CamachoSMC` over N rows."""
+
+    needs_truth = False
 
     def __init__(self, policy: CamachoSMC, n: int):
         self.policy, self.n, self.name = policy, n, policy.name
@@ -276,6 +280,10 @@ class _Estimator:
 class BatchAOSMC(BatchLQR):
     """:class:`~controllers.aosmc.AdaptiveOptimalSMC` over N rows."""
 
+    @property
+    def needs_truth(self) -> bool:
+        return self.policy.rho_source == "oracle"
+
     def reset(self, model: PlantModel, rows=None) -> None:
         full = self.predictor is None or rows is None
         super().reset(model, rows)
@@ -329,6 +337,8 @@ class BatchAOSMC(BatchLQR):
 
 class Copies:
     """Any policy as N scalar copies (rows one after another)."""
+
+    needs_truth = True
 
     def __init__(self, policy: Any, n: int):
         policy = as_policy(policy)

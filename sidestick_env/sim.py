@@ -25,13 +25,13 @@ May import: base, magnetics, plant, pilot, haptics, scenarios.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .actuator import design_of
 from .base.assets import MJCF, TORQUE_MAP
 from .base.linear import PlantModel
 from .base.params import Drive, Timing, check_flag, check_type, describe, whole_ratio
@@ -39,7 +39,6 @@ from .base.signals import SIMULATED
 from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
-from .magnetics.design import ActuatorDesign
 from .plant import (NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters,
                     rotor_key)
 from .scenarios import Scenario
@@ -54,6 +53,13 @@ NAMES = tuple(s.name for s in SIMULATED)
 def _rows(sample: dict[str, np.ndarray], parts: tuple[str, ...]) -> np.ndarray:
     """Per period, the sampled values of every axis in the order of AXES, then of parts."""
     return np.stack([sample[f"{a}_{x}"] for a in AXES for x in parts], axis=1)
+
+
+def _twin(rng: np.random.Generator) -> np.random.Generator:
+    """A generator in the same state as ``rng`` (what ``copy.deepcopy`` gives, cheaper)."""
+    bits = type(rng.bit_generator)()
+    bits.state = rng.bit_generator.state
+    return np.random.Generator(bits)
 
 
 class Simulation:
@@ -89,7 +95,7 @@ class Simulation:
             raise ValueError(f"duration = {scenario.duration:g} s is shorter than one "
                              f"control_period = {timing.control_period:g} s")
         self.torque_limit = axis_torque_limit(torque_map)
-        self.rotor = rotor_key(torque_map.actuator_design() or ActuatorDesign())
+        self.rotor = rotor_key(design_of(torque_map))
         self.plant: Plant | None = None
         self.realized: Scenario | None = None
         self._noise_rng: np.random.Generator | None = None
@@ -115,7 +121,7 @@ class Simulation:
         self._noise_rng = None
         noise = scenario.noise
         if noise.angle > 0 or noise.rate > 0:
-            self._noise_rng = copy.deepcopy(rng)
+            self._noise_rng = _twin(rng)
             for k0 in range(0, self.n_steps + 1, CHUNK):
                 rng.standard_normal((min(CHUNK, self.n_steps + 1 - k0), 2 * len(AXES)))
         self._build(scenario)

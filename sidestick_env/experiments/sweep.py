@@ -61,7 +61,8 @@ def run_batch(scenario: str | Scenario, controller: str, seeds: Sequence[int],
         for a in sim.axes:   # one batch per controlled axis, as PerAxis does
             policy = batched(controllers.make(controller), n)
             policy.reset(first.nominal_model(a))
-            policy.observe_truth([s.true_model(a) for s in sim.sims])
+            if policy.needs_truth:   # (an oracle: told each episode's true plant)
+                policy.observe_truth([s.true_model(a) for s in sim.sims])
             policies.append(policy)
         steps = sim.n_steps
         rec = {name: np.empty((steps + 1, n) + np.shape(sim.values[name])[1:])
