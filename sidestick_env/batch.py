@@ -371,8 +371,8 @@ class BatchSimulation:
             "time": self.k * self.timing.control_period,
             "angle": angle,
             "rate": rate,
-            "measured_angle": np.stack([angle[:, 0] + nz[:, 0], angle[:, 1] + nz[:, 2]], 1),
-            "measured_rate": np.stack([rate[:, 0] + nz[:, 1], rate[:, 1] + nz[:, 3]], 1),
+            "measured_angle": angle + nz[:, 0::2],   # noise: angle, rate per axis
+            "measured_rate": rate + nz[:, 1::2],
             "reference": ref[:, 0::2].copy(),
             "reference_rate": ref[:, 1::2].copy(),
             "demand": self.demand.copy(),

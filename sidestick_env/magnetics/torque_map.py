@@ -145,8 +145,9 @@ class TorqueMap:
         arithmetic in the same order, so the same floats (the batched simulation's lookup)."""
         t0, tinv, tmax = self._fast[:3]
         x = (theta - t0) * tinv
-        with np.errstate(invalid="ignore"):   # (a NaN angle: a diverged stick, any cell)
-            i = np.clip(np.trunc(np.nan_to_num(x)), 0, tmax).astype(np.intp)
+        # int() then the edge cells, as lookup does (fmax/fmin: a NaN angle, a diverged
+        # stick, takes cell 0 and stays NaN)
+        i = np.fmin(np.fmax(x, 0.0), tmax).astype(np.intp)
         if self.lookup == self._linear:
             kq = self._kq_array
             a = kq[i]
@@ -154,7 +155,7 @@ class TorqueMap:
         c0, cinv, cmax = self._fast[3:6]
         fx = x - i
         y = (i_q - c0) * cinv
-        j = np.clip(np.trunc(np.nan_to_num(y)), 0, cmax).astype(np.intp)
+        j = np.fmin(np.fmax(y, 0.0), cmax).astype(np.intp)
         fy = y - j
         rows = self.torque
         r00, r01, r10, r11 = rows[i, j], rows[i, j + 1], rows[i + 1, j], rows[i + 1, j + 1]
