@@ -139,7 +139,7 @@ def test_ctrl_c_in_compare_keeps_the_finished_runs_and_the_last_complete_results
     results.mkdir()
     (results / "metrics.json").write_text('{"complete": "earlier"}')
     status, err = interrupt(["compare", "--out", str(results), "--no-offset", "--sweep", "50",
-                             "--controllers", "lqr", "camacho"], tmp_path, "sweep / lqr (3/")
+                             "--controllers", "lqr", "camacho"], tmp_path, "sweep / lqr (episodes")
     last = err.strip().splitlines()[-1].split("\r")[-1]
     assert status == 130 and "Traceback" not in err, err
     assert last.startswith("sidestick: interrupted (Ctrl-C) after "), last

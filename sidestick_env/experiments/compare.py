@@ -111,9 +111,9 @@ def _sweep(comp: Comparison, names: Sequence[str], sweep: int, seed: int,
         runs = []
         for k in range(0, sweep, SWEEP_BATCH):
             seeds = list(range(seed + k, seed + min(k + SWEEP_BATCH, sweep)))
-            if progress:
+            if progress:   # (as the batch starts: its episodes run together)
                 progress(done + len(seeds), comp.planned,
-                         f"random sweep / {c} ({k + len(seeds)}/{sweep})")
+                         f"random sweep / {c} (episodes {k + 1}-{k + len(seeds)} of {sweep})")
             runs += run_batch("random", c, seeds)
             done += len(seeds)
         rms, rms_d = [m["rms"] for m in runs], [m["rms_delayed"] for m in runs]
