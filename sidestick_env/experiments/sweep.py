@@ -221,8 +221,12 @@ def histograms(result: dict[str, Any], path: str | Path,
             if d.size:
                 ax.hist(d, bins=edges, histtype="step", linewidth=1.5, label=c,
                         color=hex_color(c))
-        ax.set_title(label, fontsize=9)
+        missing = sum(len(v["episodes"]) - data[c].size for c, v in result["controllers"].items())
+        ax.set_title(label + (f" ({missing} undefined)" if missing else ""), fontsize=9)
         ax.set_xlabel(unit or "count")
+        if not finite.size or all(not d.size for d in data.values()):
+            ax.text(0.5, 0.5, "undefined in every episode\n(e.g. never within the band)",
+                    ha="center", va="center", transform=ax.transAxes, fontsize=8)
     for ax in axes.ravel()[len(keys):]:
         ax.axis("off")
     axes[0, 0].legend(fontsize=8)
