@@ -42,7 +42,12 @@ from .sim import CHUNK, Simulation
 
 _PHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL.value | mujoco.mjtState.mjSTATE_QFRC_APPLIED.value
-_AXIS_OF = np.array([0, 0, 1, 1])   # the axis of each actuator (pitch_a, pitch_b, roll_a, roll_b)
+_AXIS_OF = np.array([0, 0, 1, 1])
+# the state arrays :attr:`BatchSimulation.values` hands out as they are: a step makes them anew,
+# a reset copies them before it writes its rows (so values already handed out never change)
+_SHARED = ("angles", "rates", "applied", "hand_torque", "demand", "applied_load", "i_mean",
+           "temperature", "torque", "saturated", "over", "sat_flag", "current_limited",
+           "voltage_limited")   # the axis of each actuator (pitch_a, pitch_b, roll_a, roll_b)
 
 
 def _offset(model: mujoco.MjModel, bit: mujoco.mjtState) -> int:
@@ -166,11 +171,14 @@ class BatchSimulation:
         items = list(items)
         if not isinstance(rngs, dict) and len(items) != self.n:
             raise ValueError(f"reset: {len(items)} generators for {self.n} sticks")
-        for i, rng in items:
+        for n, (i, rng) in enumerate(items):
             sim = self.sims[i]
             sim.reset(rng)
             if not self._ready:
                 self._layout()
+            if n == 0:
+                for name in _SHARED:
+                    setattr(self, name, getattr(self, name).copy())
             self._take(i, sim)
         self._update(stepped=False)
 
@@ -231,10 +239,10 @@ class BatchSimulation:
         idx = np.minimum(self.k - self.k0, self._ref.shape[1] - 1)
         lim = self.torque_limit
         u = np.array(u, dtype=float)
-        self.demand = u.copy()
+        self.demand = u
         over = (u > lim) | (u < -lim)
         self.sat_flag = over.any(axis=1)
-        self.saturated += self.sat_flag
+        self.saturated = self.saturated + self.sat_flag
         u = np.where(u > lim, lim, np.where(u < -lim, -lim, u))
         self.applied_load = load = self._load[ar, idx]
         if self._loop:   # the local loop, per stick, from the values after the last period
@@ -252,7 +260,7 @@ class BatchSimulation:
                 self.held[i] = holds[i]
         if self.d:
             head = self.k % self.d
-            delayed = self.buffer[ar, head].copy()
+            delayed = self.buffer[ar, head]
             self.buffer[ar, head] = u
         else:
             delayed = u
@@ -290,22 +298,27 @@ class BatchSimulation:
         bad = ~np.isfinite(x) | (self.state[:, self._tidx] <= t0)
         for i, why in self._why.items():   # (the plant does not step MuJoCo then)
             if not self.terminated[i]:
-                self._diverge(i, why)
-        for i in np.flatnonzero(bad & ~self.terminated):
-            self._diverge(i, "mujoco_instability: MuJoCo reset a NaN, infinite or huge state"
-                          if math.isfinite(x[i]) else
-                          f"non_finite_state: angle {tuple(a1[i].tolist())}, rate "
-                          f"{tuple(w1[i].tolist())}")
+                self._diverge(i, why, hand=True)
+        for i in np.flatnonzero(bad & ~self.terminated):   # (a held hand's torque: NaN too)
+            why = ("mujoco_instability: MuJoCo reset a NaN, infinite or huge state"
+                   if math.isfinite(x[i]) else f"non_finite_state: angle "
+                   f"{tuple(a1[i].tolist())}, rate {tuple(w1[i].tolist())}")
+            self._diverge(i, why, hand=bool(self._pilot and holds[i]))
         for i in np.flatnonzero((self.k >= self.k1) & (self.k <= self.n_steps)
                                 & ~self.terminated):
             self._chunk(i, int(self.k[i]))
         self._update(stepped=True)
 
-    def _diverge(self, i: int, why: str) -> None:
+    def _diverge(self, i: int, why: str, hand: bool) -> None:
+        """Stick i diverged in the last period: it ends there, its state NaN (and its hand's
+        torque, if ``hand``), as :meth:`Simulation._terminate` has it."""
         t0 = (self.k[i] - 1) * self.timing.control_period
         self.terminated[i], self.end[i] = True, self.k[i]
         self.termination[i] = f"{why}, in the period from t = {t0:.6g} s"
-        self.angles[i] = self.rates[i] = self.hand_torque[i] = math.nan
+        names = ("angles", "rates", "hand_torque") if hand else ("angles", "rates")
+        for name in names:   # (copied first: values handed out do not change)
+            setattr(self, name, getattr(self, name).copy())
+            getattr(self, name)[i] = math.nan
 
     def _actuators(self, applied: np.ndarray) -> None:
         """The PMSM step of :class:`~.actuator.PMSM` on (N, 4) arrays; an axis under zero
@@ -323,7 +336,7 @@ class BatchSimulation:
             kt = c["kt"]
         i_ref = demand / kt
         hi, lo = i_ref > i_max, i_ref < -i_max
-        self.current_limited += step & (hi | lo)
+        self.current_limited = self.current_limited + (step & (hi | lo))
         i_ref = np.where(hi, i_max, np.where(lo, -i_max, i_ref))
         res = c["r20"] * (1 + c["alpha_cu"] * (temp - 20.0))
         if self._ideal:
@@ -334,8 +347,10 @@ class BatchSimulation:
             e = c["ke"] * omega
             v_q = res * i_mean + c["_ell_dt"] * (i1 - i0) + e
             v_d = c["pole_pairs"] * omega * c["L"] * i_mean
-            for i, j in zip(*np.nonzero(step & (v_q * v_q + v_d * v_d > c["_vmax2"]))):
-                self.voltage_limited[i, j] += 1
+            limited = step & (v_q * v_q + v_d * v_d > c["_vmax2"])
+            if limited.any():
+                self.voltage_limited = self.voltage_limited + limited
+            for i, j in zip(*np.nonzero(limited)):
                 act = self.sims[i].plant.actuators[j]   # the scalar branch, its own method
                 try:
                     i1[i, j], i_mean[i, j] = act._voltage_limited(
@@ -362,10 +377,8 @@ class BatchSimulation:
         temps = self.temperature
         hot = (temps > self.winding_limit).sum(axis=1)
         if stepped:   # the periods that end with a winding above its limit, counted
-            self.over += hot
+            self.over = self.over + hot
         angle, rate = self.angles, self.rates
-        if self.terminated.any():
-            angle, rate = angle.copy(), rate.copy()
         hand = self.hand_torque
         v = {
             "time": self.k * self.timing.control_period,
@@ -373,27 +386,27 @@ class BatchSimulation:
             "rate": rate,
             "measured_angle": angle + nz[:, 0::2],   # noise: angle, rate per axis
             "measured_rate": rate + nz[:, 1::2],
-            "reference": ref[:, 0::2].copy(),
-            "reference_rate": ref[:, 1::2].copy(),
-            "demand": self.demand.copy(),
-            "applied": self.applied.copy(),
+            "reference": ref[:, 0::2],
+            "reference_rate": ref[:, 1::2],
+            "demand": self.demand,
+            "applied": self.applied,
             "delivered_torque": self.torque[:, 0::2] + self.torque[:, 1::2],
-            "load_torque": self.applied_load.copy(),
-            "actuator_torque": self.torque.copy(),
-            "i_q": self.i_mean.copy(),
-            "temperature": temps.copy(),
-            "saturated": self.sat_flag.copy(),
-            "saturation_count": self.saturated.copy(),
+            "load_torque": self.applied_load,
+            "actuator_torque": self.torque,
+            "i_q": self.i_mean,
+            "temperature": temps,
+            "saturated": self.sat_flag,
+            "saturation_count": self.saturated,
             "current_limited": self.current_limited.sum(axis=1),
             "voltage_limited": self.voltage_limited.sum(axis=1),
-            "pilot_torque": hand.copy(),
+            "pilot_torque": hand,
             "grip_force": hand / self.grip_arm,
             "local_torque": self._render["local_torque"].copy() if self._loop else np.zeros((self.n, 2)),
             "feel_command": self._render["feel_command"].copy() if self._loop else np.zeros((self.n, 2)),
             "passivity_energy": (self._render["passivity_energy"].copy() if self._loop
                                  else np.zeros((self.n, 2))),
             "overridden": self._overridden.copy() if self._loop else np.zeros((self.n, 2), bool),
-            "over_temperature": self.over.copy(),
+            "over_temperature": self.over,
             "magnet_over_temperature": self.k * self.magnets_hot,
             "termination": list(self.termination),
         }

@@ -96,3 +96,30 @@ def test_info_holds_arrays_over_the_sub_envs():
     assert info["actuator_torque"].shape == (2, 4) and info["angle"].shape == (2, 2)
     assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     vec.close()
+
+
+def test_a_diverging_sub_env_terminates_as_the_single_env_then_starts_again():
+    """The actuator model of a 100 N m/A map blows up under a bang-bang demand (as in
+    test_robustness): the sub-env ends at the same period, with the same reason, its state
+    NaN; the next step resets it."""
+    from sidestick_env.magnetics import TorqueMap
+
+    absurd = TorqueMap.linear(100.0, 5.0)
+    vec = SidestickVectorEnv(2, "nominal_step", torque_map=absurd, nthread=0)
+    single = SidestickEnv("nominal_step", torque_map=absurd)
+    vec.reset(seed=0)
+    single.reset(seed=0)
+    for k in range(200):
+        u = 1000.0 if (k // 3) % 2 else -1000.0
+        obs, reward, term, trunc, info = vec.step(np.full((2, 1), u))
+        sobs, sreward, sterm, strunc, sinfo = single.step(np.array([u]))
+        np.testing.assert_allclose(obs[0], sobs, atol=1e-9)   # NaN where it is NaN
+        assert (term[0], trunc[0]) == (sterm, strunc)
+        if sterm:
+            break
+    assert sterm and term.all() and np.isnan(obs[:, :2]).all() and np.isnan(reward).all()
+    assert info["termination"][0] == sinfo["termination"]
+    assert sinfo["termination"].startswith("actuator_instability")
+    obs, reward, term, trunc, info = vec.step(np.zeros((2, 1)))   # NEXT_STEP: started again
+    assert np.isfinite(obs).all() and not term.any() and info["termination"] == ["", ""]
+    vec.close()
