@@ -1,8 +1,9 @@
 """sidestick_env: a physics-simulation haptic environment of an aircraft active sidestick.
 
 Layers, each importing only those below it (README, "How it is built"): base -> magnetics ->
-actuator -> plant -> scenarios -> sim -> env -> controllers (a separate package that imports
-only base) -> experiments (episodes, metrics, comparison, plots, recordings) -> cli.
+actuator -> plant -> scenarios -> sim -> batch (N sims at once) -> env -> vector (the native
+vector env) -> controllers (a separate package that imports only base) -> experiments
+(episodes, metrics, comparison, sweeps, plots, recordings) -> cli.
 
 Importing the package is light (no MuJoCo, no gymnasium): the names below load on first use,
 and ``Sidestick-v0`` is registered with gymnasium as soon as gymnasium is imported, before or
