@@ -31,6 +31,10 @@ def _register(gymnasium) -> None:
         # make() need not wrap it in OrderEnforcing and PassiveEnvChecker at every step.
         gymnasium.register(id="Sidestick-v0", entry_point="sidestick_env.env:SidestickEnv",
                            order_enforce=False, disable_env_checker=True)
+    if "SidestickStep-v0" not in gymnasium.registry:   # the learning task (env.STEP_TASK)
+        gymnasium.register(id="SidestickStep-v0", entry_point="sidestick_env.env:step_task",
+                           max_episode_steps=100, order_enforce=False,
+                           disable_env_checker=True)
 
 
 wrapt.register_post_import_hook(_register, "gymnasium")

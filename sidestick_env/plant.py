@@ -266,6 +266,20 @@ class Plant:
         self.set_hand(True)   # the compiled hand, no arm: as the MJCF says
         self._read()
 
+    def pending(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The saturated demands in the t_d delay line (N m), per axis (pitch, roll), oldest
+        first (the first is applied in the next period); empty tuples without a delay."""
+        line = self._buffer[self._head:] + self._buffer[:self._head]
+        return tuple(u for u, _ in line), tuple(u for _, u in line)
+
+    def set_state(self, angles: tuple[float, float], rates: tuple[float, float]) -> None:
+        """Put the gimbal at ``angles`` (rad) and ``rates`` (rad/s) per axis (pitch, roll)."""
+        for i in range(len(AXES)):
+            self._qpos[self._qadr[i]] = angles[i]
+            self._qvel[self._vadr[i]] = rates[i]
+        mujoco.mj_forward(self.model, self.data)
+        self._read()
+
     def _read(self) -> None:
         """Take the true angles and rates (rad, rad/s) from MuJoCo, and check that the
         simulation is sound: none of MuJoCo's instability warnings has fired and the state is

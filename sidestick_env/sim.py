@@ -36,6 +36,7 @@ from .base.assets import MJCF, TORQUE_MAP
 from .base.linear import PlantModel
 from .base.params import Drive, Timing, check_flag, check_type, describe, whole_ratio
 from .base.signals import SIMULATED
+from .base.task import STOP_MARGIN
 from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
@@ -157,6 +158,14 @@ class Simulation:
         self.terminated, self.end = True, self.k
         self.termination = f"{self.plant.diverged}, in the period from t = {t0:.6g} s"
 
+    def start_at(self, angles: tuple[float, float], rates: tuple[float, float]) -> None:
+        """Right after :meth:`reset`: start the episode with the gimbal at ``angles`` (rad) and
+        ``rates`` (rad/s) per axis (pitch, roll) instead of at rest at the centre."""
+        if self.k != 0:
+            raise RuntimeError("start_at: only right after reset()")
+        self.plant.set_state(angles, rates)
+        self._update((0.0, 0.0), False)
+
     @property
     def done(self) -> bool:
         """The scenario's duration has elapsed."""
@@ -209,6 +218,8 @@ class Simulation:
             "over_temperature": self._over,
             "magnet_over_temperature": k * p.magnets_hot,   # magnets at ambient: constant
             "termination": self.termination,
+            "at_stop": ((angle[0] >= self._stop[1] or angle[0] <= self._stop[0]),
+                        (angle[1] >= self._stop[3] or angle[1] <= self._stop[2])),
         }
 
     # --- construction --------------------------------------------------------------------
@@ -221,6 +232,9 @@ class Simulation:
                                self.ideal_current_loop, self.mjcf)
             self._truth = None
         self.realized = scenario
+        lo_hi = [self.plant.model.joint(a).range for a in AXES]   # rad, the MJCF joint ranges
+        self._stop = tuple(x for lo, hi in lo_hi
+                           for x in (float(lo) + STOP_MARGIN, float(hi) - STOP_MARGIN))
         loop = scenario.local_loop
         self._render = None if loop is None else Renderer(loop, self.timing.control_period)
         self._chunk(0)

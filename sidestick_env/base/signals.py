@@ -127,8 +127,11 @@ SIGNALS: tuple[Signal, ...] = (
       "actuator model is unstable for that machine) or `non_finite_state: ...`; the state "
       "signals are then NaN",
       text=True),
-    S("reward", "rad^2", ONE, "-sum over the controlled axes of (r - theta)^2 after the period",
-      group="reward", source=ENV),
+    S("at_stop", "", AXIS, "1 if the axis is at its mechanical stop (MJCF joint range, 18 deg): "
+      "within 0.1 deg of it or past it", STATE),
+    S("reward", "", ONE, "the env's reward for the period: minus the weighted tracking, effort, "
+      "input-rate and stop terms (by default -sum over the controlled axes of "
+      "((r - theta) / reference scale)^2 after the period)", group="reward", source=ENV),
 )
 del S
 BY_NAME: dict[str, Signal] = {s.name: s for s in SIGNALS}
