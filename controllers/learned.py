@@ -3,7 +3,10 @@
 The policy file is a ``.npz`` of the network's layers (``W0, b0, W1, b1, ...``: each hidden
 layer ``h = act(W h + b)``, the last linear; the action is its output clipped to [-1, 1]) and
 a JSON ``meta`` entry: the task it was trained on (:class:`~sidestick_env.base.task.Scales`,
-``frame_skip``, the activation, the plant's T_s, t_d and T_max) and its training record.
+``frame_skip``, the activation, the plant's T_s, t_d and T_max), optionally the running
+statistics its trainer standardised the observation with (``obs_mean``, ``obs_var``,
+``obs_clip``: ``clip((x - mean) / sqrt(var + 1e-8), -clip, clip)``, as SB3's
+``VecNormalize``), and its training record.
 :func:`save` writes one; :class:`LearnedPolicy` reads it at construction (a clear
 ``ValueError`` for a missing or bad file) and acts as the env's normalised task would see it:
 the pending demands of its observation are its own last d outputs (what the t_d delay line
@@ -95,6 +98,13 @@ class LearnedPolicy(Policy):
         self._act = ACTIVATIONS[self.meta["activation"]]
         self._div = self.scales.divisors()
         self.skip = int(self.meta["frame_skip"])
+        self._standardise = None
+        if "obs_mean" in self.meta:
+            mean, var = (np.asarray(self.meta[k], float) for k in ("obs_mean", "obs_var"))
+            if mean.shape != self._div.shape or var.shape != mean.shape:
+                raise ValueError(f"policy file {path}: obs_mean and obs_var must have "
+                                 f"{self._div.size} entries")
+            self._standardise = (mean, np.sqrt(var + 1e-8), float(self.meta.get("obs_clip", 10.0)))
         self._line: Any = NotReset(type(self).__name__)
 
     def params(self) -> dict[str, Any]:
@@ -119,7 +129,12 @@ class LearnedPolicy(Policy):
         theta, omega, ref, ref_rate = observation(obs, self.name)
         line = self._line
         if self._k % self.skip == 0:
-            x = np.array([theta, omega, ref, ref_rate, *line]) / self._div
+            # float32 as the env's normalised observation (what the network was trained on)
+            x = (np.array([theta, omega, ref, ref_rate, *line]) / self._div).astype(np.float32)
+            x = x.astype(np.float64)
+            if self._standardise is not None:
+                mean, sd, clip = self._standardise
+                x = np.clip((x - mean) / sd, -clip, clip)
             *hidden, (w, b) = self.layers
             for wh, bh in hidden:
                 x = self._act(wh @ x + bh)

@@ -3,8 +3,8 @@ and evaluate it beside LQR on ``nominal_step``.
 
 The task (``sidestick_env.env.STEP_TASK``): nominal_step, normalised spaces, the pending
 torques observed, 10 ms steps (``frame_skip`` 10), the stop penalised, a little effort
-penalised. PPO sees the rewards normalised by ``VecNormalize`` (the observations are
-normalised by the env). Every ``--eval-every`` seconds the deterministic policy is exported to
+penalised. PPO sees the observations and rewards standardised by ``VecNormalize`` (its
+running observation statistics go into the policy file). Every ``--eval-every`` seconds the deterministic policy is exported to
 numpy and run at 1 kHz on ``nominal_step`` (``controllers.LearnedPolicy``, as ``sidestick
 compare`` runs it); the best by RMS is kept (the task is that one deterministic episode, so
 the policy is selected on it: say so when you quote it). Writes into ``--out``:
@@ -97,7 +97,7 @@ def main(argv=None) -> int:
             "torque_limit": model_1.torque_limit, "task": STEP_TASK}
     venv = VecNormalize(DummyVecEnv([lambda: Monitor(SidestickEnv(**STEP_TASK))
                                      for _ in range(args.envs)]),
-                        norm_obs=False, norm_reward=True, gamma=gamma)
+                        norm_obs=True, norm_reward=True, gamma=gamma)
     venv.seed(args.seed)
     hyper = {"gamma": gamma, "n_steps": 512, "batch_size": 256, "n_epochs": 10,
              "learning_rate": 3e-4, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
@@ -110,15 +110,17 @@ def main(argv=None) -> int:
 
     def checkpoint(steps: int) -> None:
         layers = layers_of(model)
+        stats = {"obs_mean": venv.obs_rms.mean.tolist(), "obs_var": venv.obs_rms.var.tolist(),
+                 "obs_clip": venv.clip_obs}
         path = out / "candidate.npz"
-        learned.save(path, layers, meta)
+        learned.save(path, layers, meta | stats)
         m = evaluate(learned.LearnedPolicy(path, name="ppo"))
         row = {"steps": steps, "wall_s": round(time.perf_counter() - t0, 1), "rms": m["rms"],
                "settles": m["settles"], "final_error_percent": m["final_error_percent"]}
         history.append(row)
         bar.write(f"  {row}")
         if m["rms"] < best["rms"]:
-            best.update(m, steps=steps, layers=layers)
+            best.update(m, steps=steps, layers=layers, stats=stats)
         path.unlink()
 
     class Budget(BaseCallback):
@@ -140,7 +142,7 @@ def main(argv=None) -> int:
         checkpoint(model.num_timesteps)
     wall = time.perf_counter() - t0
     model.save(out / "ppo.zip")
-    layers = best.pop("layers")
+    layers, stats = best.pop("layers"), best.pop("stats")
     steps_kept = best.pop("steps")
     training = {"algorithm": "PPO (stable-baselines3)", "env": "SidestickStep-v0",
                 "env_steps": int(model.num_timesteps), "kept_at_steps": steps_kept,
@@ -148,7 +150,7 @@ def main(argv=None) -> int:
                 "hyperparameters": {k: v for k, v in hyper.items() if k != "policy_kwargs"}
                 | {"net_arch": [64, 64], "activation": "tanh"},
                 "command": "python scripts/train_ppo.py " + " ".join(argv or sys.argv[1:])}
-    policy_path = learned.save(out / "policy.npz", layers, meta | {"training": training})
+    policy_path = learned.save(out / "policy.npz", layers, meta | stats | {"training": training})
     ppo = evaluate(learned.LearnedPolicy(policy_path, name="ppo"))
     lqr = evaluate(controllers.make("lqr"))
     ratio = ppo["rms"] / lqr["rms"]
