@@ -15,6 +15,7 @@ import rerun as rr
 
 import controllers
 from sidestick_env import RerunRecorder, run_episode
+from sidestick_env.experiments.recorder import RECORDED
 from sidestick_env.cli import main
 from sidestick_env.experiments import recording as R
 from sidestick_env.experiments import scene
@@ -250,8 +251,8 @@ def test_wrapper_file_holds_the_steps_it_saw(make_env, tmp_path):
         env.step(np.zeros(2))
     env.close()
     data = R.read(path)
-    _assert_holds(data, "/two_axis/lqr/episode_0000", first, R.DEFAULT_SIGNALS, False)
-    _assert_holds(data, "/two_axis/lqr/episode_0002", third, R.DEFAULT_SIGNALS, False)
+    _assert_holds(data, "/two_axis/lqr/episode_0000", first, RECORDED, False)
+    _assert_holds(data, "/two_axis/lqr/episode_0002", third, RECORDED, False)
     assert not any("episode_0001" in e for e in data)
     assert len(data["/two_axis/lqr/episode_0003/position"][R.TIMELINE]) == 10
     assert env.recorded == [f"/two_axis/lqr/episode_{i:04d}" for i in (0, 2, 3)]

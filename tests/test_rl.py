@@ -244,3 +244,37 @@ def test_a_bad_policy_file_is_named(tmp_path, content, match):
         path.write_bytes(content)
     with pytest.raises(ValueError, match=match):
         learned.LearnedPolicy(path)
+
+
+class Scored(gym.Wrapper):
+    """A user's wrapper: its own reward term and a per-axis quantity in info."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["my_term"] = -abs(float(action[0]))
+        info["my_pair"] = np.array([reward, 2 * reward])
+        return obs, reward + info["my_term"], terminated, truncated, info
+
+
+def test_the_recorder_records_the_reward_and_named_info(tmp_path):
+    from sidestick_env import RerunRecorder
+    from sidestick_env.experiments import recording as R
+
+    path = tmp_path / "agent.rrd"
+    env = RerunRecorder(Scored(SidestickEnv("nominal_step", **RL)), path,
+                        info=("my_term", "my_pair"), flush_every=64)
+    env.reset(seed=0)
+    rewards, terms, pairs = [], [], []
+    rng = np.random.default_rng(0)
+    for _ in range(150):
+        _, reward, _, _, info = env.step(rng.uniform(-0.2, 0.2, 1).astype(np.float32))
+        rewards.append(reward)
+        terms.append(info["my_term"])
+        pairs.append(info["my_pair"])
+    env.close()
+    _, signals, tel = R.run_signals(R.read(path), "/nominal_step/agent/episode_0000")
+    np.testing.assert_array_equal(signals["reward"], rewards)   # the wrapper's reward
+    np.testing.assert_array_equal(tel["my_term"], terms)
+    np.testing.assert_array_equal(tel["my_pair"], np.array(pairs))
+    with pytest.raises(ValueError, match="declared signals"):
+        RerunRecorder(SidestickEnv(), tmp_path / "x.rrd", info=("angle",))

@@ -6,7 +6,10 @@ recordings (:mod:`sidestick_env.experiments.recording`) with the episode as the 
 ``/{scenario}/{name}/episode_0003/...`` on the ``sim_time`` timeline.
 
 Sample k is the control period [t_k, t_k + T_s), as in a :class:`~sidestick_env.Trajectory`:
-the state and reference at t_k, the action, and what the plant did in the period. Steps are
+the state and reference at t_k, the action, what the plant did in the period and the reward
+the agent got for it (the one the wrapped env returns, a reward wrapper's included); any other
+``info`` entries you name (``info=("my_term", ...)``, a number or a fixed-length array per
+step, e.g. set by your own wrapper) are recorded beside them, from the step's info. Steps are
 buffered (a few references per step) and sent with ``send_columns`` every ``flush_every``
 steps, at reset and at close.
 
@@ -24,12 +27,14 @@ import gymnasium as gym
 import numpy as np
 import rerun as rr
 
-from ..base.signals import AXIS, BY_NAME, ENV, STATE
+from ..base.signals import AXIS, BY_NAME, ENV, STATE, Signal
 from ..base.units import AXES
 from ..env import SidestickEnv
 from . import recording as rec_
 from .episode import column
 from .scene import gimbal
+
+RECORDED = (*rec_.DEFAULT_SIGNALS, "reward")   # what the wrapper records unless told otherwise
 
 
 class RerunRecorder(gym.Wrapper):
@@ -43,14 +48,17 @@ class RerunRecorder(gym.Wrapper):
     current recording, as set by ``rr.init``). ``name`` stands for the agent (colour and
     legend, as a controller's); ``episode_trigger(i)`` picks the episodes to record (default
     all); ``signals`` as in :func:`~sidestick_env.experiments.recording.record` (``None``:
-    every declared signal). ``blueprint``: send the default layout, showing one episode: to a file once, at :meth:`close`, for the
+    every declared signal; the default adds the reward to a recording's defaults); ``info``:
+    names of other ``info`` entries to record (NaN at a step whose info lacks one).
+    ``blueprint``: send the default layout, showing one episode: to a file once, at :meth:`close`, for the
     last recorded episode; to a stream (a viewer) at each recorded episode, for that one.
     """
 
     def __init__(self, env: gym.Env, path: str | Path | None = None,
                  recording: rr.RecordingStream | None = None, *, name: str = "agent",
                  flush_every: int = 1000, episode_trigger: Callable[[int], bool] | None = None,
-                 signals: Iterable[str] | None = rec_.DEFAULT_SIGNALS, blueprint: bool = True):
+                 signals: Iterable[str] | None = RECORDED, info: Iterable[str] = (),
+                 blueprint: bool = True):
         super().__init__(env)
         if not isinstance(env.unwrapped, SidestickEnv):
             raise TypeError(f"RerunRecorder records Sidestick-v0, not {env.unwrapped!r}")
@@ -63,6 +71,14 @@ class RerunRecorder(gym.Wrapper):
         unknown = [s for s in names if s not in series]
         if unknown:
             raise ValueError(f"RerunRecorder: unknown signals {unknown}; have {series}")
+        extra = [str(n) for n in info]
+        declared = [n for n in extra if n in BY_NAME]
+        if declared:
+            raise ValueError(f"RerunRecorder: {declared} are declared signals: name them in "
+                             f"signals=, not info=")
+        if len(set(extra)) != len(extra):
+            raise ValueError(f"RerunRecorder: info names {extra} repeat one")
+        self.info = extra
         self._owned = path is not None
         if path is not None:
             self._file = rec_.FileRecording(path, name=f"{name} on Sidestick-v0")
@@ -139,7 +155,10 @@ class RerunRecorder(gym.Wrapper):
         steps = [b[1][4] for b in self._buf]    # info after the period
         values = {}
         for s in self._run.series:
-            if s.signal.source == ENV:   # the reward
+            if s.telemetry:   # an info entry the user named, from the step's info
+                nan = np.full(len(s.columns), np.nan)
+                values[s] = np.array([np.ravel(i.get(s.name, nan)) for i in steps], np.float64)
+            elif s.signal.source == ENV:   # the reward
                 values[s] = np.fromiter((b[1][1] for b in self._buf), np.float64, len(steps))
             else:
                 values[s] = column(states if s.signal.at == STATE else steps, s.signal, ax)
@@ -154,6 +173,9 @@ class RerunRecorder(gym.Wrapper):
         axes = tuple(base.axes)
         series = tuple(rec_.Series(BY_NAME[n], axes if BY_NAME[n].per == AXIS
                                    else BY_NAME[n].columns) for n in self.signals)
+        info0 = self._buf[0][1][4]   # the info of the first buffered step: the entries' widths
+        series += tuple(rec_.Series(Signal(n, "", group="telemetry"), _labels(info0, n),
+                                    telemetry=True) for n in self.info)
         path = rec_.run_path(scenario.name, self.name, f"episode_{self.episode:04d}")
         self._run = rec_.Run(path, self.name, series)
         rec = self.recording
@@ -172,3 +194,12 @@ class RerunRecorder(gym.Wrapper):
                 "assumptions": base.assumptions()}, scenario)])
         if self.blueprint and not self._owned:
             rec.send_blueprint(rec_.blueprint(self._last))
+
+
+def _labels(info: dict, name: str) -> tuple[str, ...]:
+    """Column labels of a named info entry: one unnamed for a number, else its indices."""
+    if name not in info:
+        raise ValueError(f"RerunRecorder: the first recorded step's info has no {name!r}; it "
+                         f"has {', '.join(map(str, info))}")
+    n = np.size(info[name])
+    return ("",) if np.ndim(info[name]) == 0 else tuple(str(i) for i in range(n))
