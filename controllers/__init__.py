@@ -15,6 +15,7 @@ from typing import Any, Callable
 from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
+from .learned import LearnedPolicy
 from .lqr import LQR
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
@@ -48,6 +49,26 @@ def make(name: str, **options: Any):
     return policy
 
 
-__all__ = ["LQR", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
+def from_spec(spec: str) -> tuple[str, Callable[[], Any], str]:
+    """A controller named on a command line: a registry name, or ``label=PATH`` of a learned
+    policy file (:class:`LearnedPolicy`, read now: a ``ValueError`` for a missing or bad one).
+    Returns (label, a factory of fresh copies, a one-line description)."""
+    label, sep, path = str(spec).partition("=")
+    if not sep:
+        if label not in REGISTRY:
+            raise ValueError(f"unknown controller {label!r}; available: {', '.join(REGISTRY)}, "
+                             f"or LABEL=PATH of a learned policy file")
+        return label, lambda: make(label), REGISTRY[label][2]
+    if not label.isidentifier() or label in REGISTRY or not path:
+        raise ValueError(f"controller {spec!r}: expected LABEL=PATH with LABEL a name that is "
+                         f"not a registered controller (e.g. ppo=results/ppo/policy.npz)")
+    policy = LearnedPolicy(path, name=label)
+    training = policy.meta.get("training", {})
+    what = f"learned policy {path}" + (f" ({training['algorithm']}, {training['env_steps']} "
+                                       f"env steps)" if "algorithm" in training else "")
+    return label, lambda: LearnedPolicy(path, name=label), what
+
+
+__all__ = ["LQR", "LearnedPolicy", "from_spec", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
            "FilteredSmithPredictor"]

@@ -337,6 +337,17 @@ def cmd_codesign(args: argparse.Namespace) -> int:
     return 0
 
 
+def controller_spec(text: str) -> str:
+    """A --controllers entry (a registry name or LABEL=PATH), checked as it is parsed."""
+    import controllers
+
+    try:
+        controllers.from_spec(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(one_line(exc)) from None
+    return text
+
+
 def controllers_registry() -> dict:
     import controllers
 
@@ -370,7 +381,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cp = sub.add_parser("compare", help="the paper's controller comparison, claims and figures")
     cp.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
-    cp.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS))
+    cp.add_argument("--controllers", nargs="+", default=list(DEFAULT_CONTROLLERS),
+                    type=controller_spec, metavar="NAME|LABEL=PATH",
+                    help="registered controllers, or LABEL=PATH of a learned policy file "
+                         "(scripts/train_ppo.py), e.g. ppo=results/ppo/policy.npz")
     cp.add_argument("--out", default="results", help="folder for metrics.json and figures")
     cp.add_argument("--sweep", type=whole(0, MAX_SWEEP), default=0, metavar="N",
                     help=f"also N seeded random episodes per controller (0 to {MAX_SWEEP})")

@@ -212,19 +212,26 @@ def test_a_cheap_numpy_policy_search_learns_the_task():
     assert learnt > 0.25 * nothing and learnt > 0.25 * first
 
 
+def policy_file(path, seed: int = 1):
+    """A small random MLP for the learning task, saved as a policy file: (path, layers)."""
+    task = SidestickEnv(**STEP_TASK)
+    rng = np.random.default_rng(seed)
+    n_in = task.observation_space.shape[0]
+    layers = [(rng.normal(0, 0.3, (8, n_in)), rng.normal(0, 0.1, 8)),
+              (rng.normal(0, 0.3, (1, 8)), rng.normal(0, 0.1, 1))]
+    m = task.nominal_model()
+    learned.save(path, layers, {
+        "scales": task.scales.to_dict(), "frame_skip": task.task.frame_skip,
+        "activation": "tanh", "dt": m.dt, "delay": m.delay, "torque_limit": m.torque_limit})
+    return path, layers
+
+
 def test_a_learned_policy_acts_at_1_khz_as_on_the_task(tmp_path):
     """A policy file (a small random MLP) evaluated by LearnedPolicy on the 1 kHz env moves
     the stick exactly as the same network stepping the learning task (10 ms steps, its own
     outputs as the pending torques)."""
     task = SidestickEnv(**STEP_TASK)
-    rng = np.random.default_rng(1)
-    n_in = task.observation_space.shape[0]
-    layers = [(rng.normal(0, 0.3, (8, n_in)), rng.normal(0, 0.1, 8)),
-              (rng.normal(0, 0.3, (1, 8)), rng.normal(0, 0.1, 1))]
-    m = task.nominal_model()
-    path = learned.save(tmp_path / "p.npz", layers, {
-        "scales": task.scales.to_dict(), "frame_skip": task.task.frame_skip,
-        "activation": "tanh", "dt": m.dt, "delay": m.delay, "torque_limit": m.torque_limit})
+    path, layers = policy_file(tmp_path / "p.npz")
     obs, _ = task.reset(seed=0)
     angles = []
     for _ in range(STEP_TASK_STEPS):
@@ -235,6 +242,33 @@ def test_a_learned_policy_acts_at_1_khz_as_on_the_task(tmp_path):
     traj = run_episode(SidestickEnv("nominal_step"), learned.LearnedPolicy(path), seed=0)
     # the task's step j ends at t_(10 j + 10): the trajectory's sample 10 (j + 1)
     np.testing.assert_allclose(traj["angle"][10::10, 0], angles[:-1], rtol=1e-6, atol=1e-12)
+
+
+def test_compare_evaluates_a_learned_policy_beside_the_others(tmp_path):
+    from sidestick_env.experiments import compare
+
+    path, _ = policy_file(tmp_path / "p.npz")
+    comp = compare.run(["nominal_step"], ["lqr", f"mine={path}"])
+    assert comp.controllers == ["lqr", "mine"]
+    assert comp.runs[("nominal_step", "mine")].meta["policy"] == "mine"
+    assert comp.metrics["nominal_step"]["mine"]["rms"] > 0
+    assert comp.descriptions["mine"] == f"learned policy {path}"
+
+
+@pytest.mark.parametrize("spec, match", [
+    ("ppo={missing}", "not found"), ("ppo={junk}", "not a learned policy"),
+    ("lqr={junk}", "not a registered controller"), ("=x", "LABEL=PATH")])
+def test_compare_refuses_a_bad_learned_policy_in_one_line(tmp_path, capsys, spec, match):
+    from sidestick_env.cli import main
+
+    (tmp_path / "junk.npz").write_bytes(b"junk")
+    spec = spec.format(missing=tmp_path / "none.npz", junk=tmp_path / "junk.npz")
+    with pytest.raises(SystemExit) as stop:   # a usage error, from the parser
+        main(["compare", "--scenarios", "nominal_step", "--controllers", spec,
+              "--out", str(tmp_path / "out")])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and match in err
 
 
 @pytest.mark.parametrize("content, match", [(None, "not found"), (b"junk", "not a learned policy")])

@@ -39,6 +39,7 @@ class Comparison:
     controllers: list[str]
     runs: dict[tuple[str, str], Trajectory] = field(default_factory=dict)
     metrics: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+    descriptions: dict[str, str] = field(default_factory=dict)   # per controller label
     sweep: dict[str, dict[str, float]] | None = None
     elapsed: float = 0.0
     planned: int = 0   # runs planned (named runs and sweep episodes); fewer done if interrupted
@@ -71,13 +72,15 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
     scenario's name); with ``sweep`` > 0 also that many seeded ``random`` episodes per
     controller (mean and worst RMS)."""
     resolved = {sc.name: sc for sc in map(get_scenario, scenarios)}
-    for c in names:
-        if c not in controllers.REGISTRY:
-            raise ValueError(f"unknown controller {c!r}; available: {', '.join(controllers.REGISTRY)}")
+    specs = [controllers.from_spec(c) for c in names]   # names, or LABEL=PATH (learned)
+    makers = {label: make for label, make, _ in specs}
+    if len(makers) != len(specs):
+        raise ValueError(f"controllers {list(names)}: a label repeats")
+    names = list(makers)
     if not (isinstance(sweep, int) and 0 <= sweep <= MAX_SWEEP):
         raise ValueError(f"sweep = {sweep!r}: allowed 0 to {MAX_SWEEP} episodes per controller")
     t0 = time.perf_counter()
-    comp = Comparison(list(resolved), list(names))
+    comp = Comparison(list(resolved), names, descriptions={l: d for l, _, d in specs})
     jobs = [(s, c) for s in resolved for c in names]
     comp.planned = total = len(jobs) + sweep * len(names)
     try:
@@ -86,11 +89,11 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
         for i, (s, c) in enumerate(jobs, 1):
             if progress:
                 progress(i, total, f"{s} / {c}")
-            traj = run_episode(envs[s], controllers.make(c), seed=seed)
+            traj = run_episode(envs[s], makers[c](), seed=seed)
             comp.runs[(s, c)] = traj
             comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
         if sweep:
-            _sweep(comp, names, sweep, seed, progress)
+            _sweep(comp, makers, sweep, seed, progress)
     except KeyboardInterrupt:
         comp.elapsed = time.perf_counter() - t0
         raise Interrupted(comp) from None
@@ -98,15 +101,15 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
     return comp
 
 
-def _sweep(comp: Comparison, names: Sequence[str], sweep: int, seed: int,
+def _sweep(comp: Comparison, makers: dict[str, Callable[[], Any]], sweep: int, seed: int,
            progress: Callable[[int, int, str], None] | None) -> None:
     """``sweep`` seeded ``random`` episodes per controller: mean and worst RMS."""
     comp.sweep = {}
     done = len(comp.runs)
     env = gym.make("sidestick_env:Sidestick-v0", scenario="random")
-    for c in names:
+    for c, make in makers.items():
         rms, rms_d = [], []
-        policy = controllers.make(c)
+        policy = make()
         for k in range(sweep):
             done += 1
             if progress:
@@ -320,7 +323,7 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None,
                                     for s in comp.metrics},
         "assumptions": first.meta["assumptions"],
         "scenarios": {s: traj.scenario.to_dict() for s, traj in of_scenario.items()},
-        "controllers": {c: {"description": controllers.REGISTRY[c][2],
+        "controllers": {c: {"description": comp.descriptions.get(c, ""),
                             "params": traj.meta["policy_params"]}
                         for c, traj in of_controller.items()},
         "metrics": comp.metrics,
