@@ -2,12 +2,12 @@
 and evaluate it beside LQR on ``nominal_step``.
 
 The task (``sidestick_env.env.STEP_TASK``): nominal_step, normalised spaces, the pending
-torques observed, 10 ms steps (``frame_skip`` 10), the stop penalised, a little effort
-penalised. PPO sees the observations and rewards standardised by ``VecNormalize`` (its
+torques observed, 10 ms steps (``frame_skip`` 10), the stop penalised, a little effort and
+input rate penalised. PPO sees the observations and rewards standardised by ``VecNormalize`` (its
 running observation statistics go into the policy file). Every ``--eval-every`` seconds the deterministic policy is exported to
 numpy and run at 1 kHz on ``nominal_step`` (``controllers.LearnedPolicy``, as ``sidestick
-compare`` runs it); the best by RMS is kept (the task is that one deterministic episode, so
-the policy is selected on it: say so when you quote it). Writes into ``--out``:
+compare`` runs it); the best is kept: one that settles before one that does not, then the lowest RMS (the task is
+that one deterministic episode, so the policy is selected on it: say so when you quote it). Writes into ``--out``:
 ``policy.npz`` (the kept policy, numpy), ``ppo.zip`` (SB3's last model) and ``metrics.json``
 (the training record, PPO's and LQR's metrics, whether PPO settles).
 
@@ -101,7 +101,8 @@ def main(argv=None) -> int:
     venv.seed(args.seed)
     hyper = {"gamma": gamma, "n_steps": 512, "batch_size": 256, "n_epochs": 10,
              "learning_rate": 3e-4, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
-             "policy_kwargs": {"net_arch": [64, 64], "activation_fn": torch.nn.Tanh}}
+             "policy_kwargs": {"net_arch": [64, 64], "activation_fn": torch.nn.Tanh,
+                               "log_std_init": -1.0}}
     model = PPO("MlpPolicy", venv, seed=args.seed, device="cpu", verbose=0, **hyper)
     budget = 60 * args.minutes
     t0 = time.perf_counter()
@@ -119,7 +120,7 @@ def main(argv=None) -> int:
                "settles": m["settles"], "final_error_percent": m["final_error_percent"]}
         history.append(row)
         bar.write(f"  {row}")
-        if m["rms"] < best["rms"]:
+        if (m["settles"], -m["rms"]) > (best.get("settles", False), -best["rms"]):
             best.update(m, steps=steps, layers=layers, stats=stats)
         path.unlink()
 
@@ -148,7 +149,7 @@ def main(argv=None) -> int:
                 "env_steps": int(model.num_timesteps), "kept_at_steps": steps_kept,
                 "wall_s": wall, "seed": args.seed, "n_envs": args.envs,
                 "hyperparameters": {k: v for k, v in hyper.items() if k != "policy_kwargs"}
-                | {"net_arch": [64, 64], "activation": "tanh"},
+                | {"net_arch": [64, 64], "activation": "tanh", "log_std_init": -1.0},
                 "command": "python scripts/train_ppo.py " + " ".join(argv or sys.argv[1:])}
     policy_path = learned.save(out / "policy.npz", layers, meta | stats | {"training": training})
     ppo = evaluate(learned.LearnedPolicy(policy_path, name="ppo"))

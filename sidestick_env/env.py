@@ -221,8 +221,9 @@ class SidestickEnv(gym.Env):
         self.axes = self.sim.axes
         self._ax = [AXES.index(a) for a in self.axes]
         self._one = self._ax[0] if len(self._ax) == 1 else None   # else both, in AXES order
-        self.metadata = {**self.metadata, "render_fps": 1.0 / (self.timing.control_period
-                                                               * self.task.frame_skip)}
+        fps = 1.0 / (self.timing.control_period * self.task.frame_skip)   # real time
+        self.metadata = {**self.metadata, "render_fps": round(fps) if abs(fps - round(fps))
+                         < 1e-9 * fps else fps}
         self._spaces()
 
     def _spaces(self) -> None:
@@ -294,8 +295,8 @@ class SidestickEnv(gym.Env):
         return self.sim.true_model(self._axis(axis))
 
     def assumptions(self) -> list[dict[str, Any]]:
-        """Every assumed figure that shapes this environment's results."""
-        return self.sim.assumptions()
+        """Every assumed figure that shapes this environment's results (the task's too)."""
+        return self.sim.assumptions() + self.task.rows()
 
     # --- gymnasium API -------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -481,10 +482,12 @@ class SidestickEnv(gym.Env):
 
 
 # The learning task registered as ``SidestickStep-v0`` (README, "For RL and controls users"):
-# nominal_step, normalised spaces, the pending torques observed, 10 ms steps, the stop penalised.
+# nominal_step, normalised spaces, the pending torques observed, 10 ms steps, the stop, the
+# effort and the input's changes penalised.
 STEP_TASK: dict[str, Any] = {"scenario": "nominal_step", "normalize": True,
                              "observe_pending_torques": True, "frame_skip": 10,
-                             "stop_weight": 1.0, "effort_weight": 0.01}
+                             "stop_weight": 1.0, "effort_weight": 0.01,
+                             "input_rate_weight": 0.05}
 STEP_TASK_STEPS = 100   # its max_episode_steps: 1 s at 10 ms
 
 
