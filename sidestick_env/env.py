@@ -132,8 +132,8 @@ class SidestickEnv(gym.Env):
     ## Starting state
 
     At rest at the centre (both angles and rates 0), actuators idle at ambient temperature.
-    ``reset(seed=None, options=None)``: ``seed`` None or an integer >= 0; ``options`` a dict of
-    (any other key raises ``ValueError``, it is not ignored):
+    ``reset(seed=None, options=None)``: ``seed`` None or an integer >= 0; ``options`` a dict
+    with any of these keys (any other key raises ``ValueError``: it is not ignored):
 
     | key | type | description |
     |---|---|---|
