@@ -74,7 +74,7 @@ def test_reset_options_are_refused_not_ignored():
     env = SidestickEnv()
     env.reset(seed=0, options={})   # no option given: fine
     with pytest.raises(ValueError, match=r"reset options \['initial_angle'\] are not "
-                                         r"supported; allowed: none"):
+                                         r"supported; allowed: angle, rate, scenario"):
         env.reset(options={"initial_angle": 0.1})
     with pytest.raises(TypeError, match="options"):
         env.reset(options=["initial_angle"])
