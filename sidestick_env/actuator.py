@@ -4,17 +4,29 @@ One :class:`PMSM` per actuator, stepped once per control period ``dt`` on Python
 hot loop: see DESIGN §8). Within the period:
 
 * ``i_q_ref = demand / Kt_nom`` (or ``/ Kt(theta)`` of the map with the drive's
-  ``ripple_compensation``), limited to the rated current (each limit event is counted);
+  ``ripple_compensation``), limited to the rated current, or with the drive's ``derating`` to
+  the current its winding temperature allows (each limit event is counted);
 * the closed current loop (i_d = 0) is first order with time constant ``1 / (2 pi f_c)``; if the
-  average voltage it needs, ``v_q = R(T) i + L di/dt + e`` with back-EMF ``e = (2/3) Kt_nom w``
+  average voltage it needs, ``v_q = R(T) i + L di/dt + e`` with back-EMF ``e = (2/3) Kt w``
   and ``v_d = -p w L i``, exceeds the bus limit ``V_bus / sqrt(3)``, the winding follows its RL
   response at the limit instead (counted);
-* the delivered torque is the map at the rotor angle and the period-mean current;
-* the winding temperature follows ``C dT/dt = (3/2) R(T) i^2 - (T - T_amb) / R_th``; its
-  limit is the design's ``winding_max_temperature`` (the simulation counts the periods that
-  end above it). The magnets have no thermal node: they are taken at the ambient temperature
-  (``magnets_hot`` if that is above their ``magnet_max_temperature``). Nothing derates the
-  current yet.
+* the delivered torque is the map at the rotor angle and the period-mean current, times the
+  magnets' remanence ratio at their temperature (SmCo loses Kt as it heats) and the Kt left
+  by a ``kt_loss`` fault;
+* heat: the two-node network of :mod:`.magnetics.thermal` (winding; structure = housing and
+  rotor, whose temperature is the magnets'), parameters from the design file and the stated
+  :class:`~.magnetics.thermal.ThermalParameters`, stepped exactly at the period's Joule losses
+  ``(3/2) R(T) i^2`` (copper R(T) at the period's start). Limits: the design's
+  ``winding_max_temperature`` (140 degC) and ``magnet_max_temperature`` (165 degC); the
+  simulation counts the periods that end above them.
+
+Lane faults (:mod:`.base.faults`), set by :meth:`PMSM.fail`: ``open_circuit`` (the drive trips:
+no current, no torque, whatever it is asked), ``short_circuit`` (the shorted machine brakes
+with the steady short-circuit torque of the design's ke, R(T), L and p, and its current heats
+the winding; its electrical time constant L/R, about 0.4 ms, is taken as settled within the
+period), ``kt_loss`` (torque and back-EMF times ``1 - fraction``). :attr:`PMSM.current_reference`
+is what the lane was asked (its demand over Kt, limited): what its monitor compares the
+measured current with.
 
 Resistance, heat capacity, pole pairs and rated current come from the design recorded in the
 torque map; the drive figures from :class:`~sidestick_env.base.params.Drive`.
@@ -26,12 +38,16 @@ from __future__ import annotations
 
 import math
 
-from .magnetics.design import ActuatorDesign
-from .magnetics.torque_map import TorqueMap
+from .base.faults import LANE_STATE, Fault, short_circuit_current, short_circuit_torque
 from .base.params import Drive
+from .magnetics.design import ActuatorDesign
+from .magnetics.thermal import ThermalNetwork
+from .magnetics.torque_map import TorqueMap
 
 
 UNSTABLE_CURRENT = 10.0   # x rated: a period-mean current this far beyond rated is numerical
+HEALTHY, OPEN, SHORT, KT_LOSS = (LANE_STATE[k] for k in ("healthy", "open_circuit",
+                                                          "short_circuit", "kt_loss"))
 
 
 class ActuatorUnstable(ArithmeticError):
@@ -54,19 +70,21 @@ class PMSM:
         self.torque_limit = self.kt * self.i_max
         self.r20 = design.phase_resistance(20.0)
         self.alpha_cu = design.materials.copper_tempco
+        self.alpha_br = design.materials.remanence_tempco
         self.pole_pairs = design.pole_pairs
-        self.heat_capacity = design.winding_heat_capacity
+        self.network = ThermalNetwork.of(design)
+        self.heat_capacity = self.network.winding_capacity
         self.winding_limit = design.materials.winding_max_temperature
-        self.magnets_hot = drive.ambient_temperature > design.materials.magnet_max_temperature
+        self.magnet_limit = design.materials.magnet_max_temperature
         self.ke = 2.0 / 3.0 * self.kt  # q-axis back-EMF per rad/s (amplitude-invariant dq)
         tau = 1.0 / (2 * math.pi * drive.current_bandwidth)
         self._a = math.exp(-dt / tau)
         self._mean = (1 - self._a) * tau / dt  # mean of e^{-t/tau} over dt
         self._ell_dt = drive.phase_inductance / dt
         self._vmax2 = drive.max_phase_voltage ** 2
-        self._cool = 1.0 / drive.thermal_resistance
-        self._dt_c = dt / self.heat_capacity
+        self._heat = self.network.step_coefficients(dt)
         self._ambient = drive.ambient_temperature
+        self._derating = drive.derating
         self._lookup = torque_map.lookup
         self._compensate = bool(drive.ripple_compensation)
         # with no torque at zero current (no cogging: ironless winding), an idle actuator (no
@@ -80,10 +98,24 @@ class PMSM:
         self.idle = self._idle_torque_free  # no current, at ambient: delivers 0 under 0 demand
         self.i_q = 0.0
         self.i_mean = 0.0
-        self.temperature = self.drive.ambient_temperature
+        self.i_ref = 0.0
+        self.temperature = self.magnet_temperature = self.drive.ambient_temperature
         self.torque = 0.0
         self.current_limited = 0
         self.voltage_limited = 0
+        self.state = HEALTHY    # lane state code (base.faults.LANE_STATE)
+        self.kt_scale = 1.0     # Kt left by a kt_loss fault
+
+    def fail(self, fault: Fault) -> None:
+        """Take a lane fault (open circuit, short circuit, Kt loss) from now on."""
+        if not fault.lane:
+            raise ValueError(f"{fault.label()}: not an actuator fault")
+        self.state = LANE_STATE[fault.kind]
+        if fault.kind == "kt_loss":
+            self.kt_scale = 1.0 - fault.fraction
+        if fault.kind != "kt_loss":
+            self.i_q = 0.0   # the drive is lost: its current loop no longer holds a current
+        self.idle = False
 
     def _kt_at(self, theta: float) -> float:
         """Kt of the map at theta (N m/A, at rated current): what compensation divides by."""
@@ -94,20 +126,38 @@ class PMSM:
         """Phase resistance at the present winding temperature, ohm."""
         return self.r20 * (1 + self.alpha_cu * (self.temperature - 20.0))
 
+    @property
+    def kt_factor(self) -> float:
+        """Kt now over the map's Kt: the magnets' remanence ratio at their temperature times
+        what a kt_loss fault left."""
+        return self.kt_scale * (1 + self.alpha_br * (self.magnet_temperature - 20.0))
+
     def copy_state(self, other: "PMSM") -> None:
         """Take the state of an identical actuator (the twin of an axis, same inputs)."""
-        self.i_q, self.i_mean, self.temperature = other.i_q, other.i_mean, other.temperature
+        self.i_q, self.i_mean, self.i_ref = other.i_q, other.i_mean, other.i_ref
+        self.temperature, self.magnet_temperature = other.temperature, other.magnet_temperature
         self.torque = other.torque
         self.current_limited, self.voltage_limited = other.current_limited, other.voltage_limited
         self.idle = other.idle
+        self.state, self.kt_scale = other.state, other.kt_scale
+
+    def short_circuit(self, omega: float) -> tuple[float, float]:
+        """(drag torque N m, peak phase current A) of the shorted winding at omega (rad/s),
+        with R and the magnets' ke at the present temperatures (:mod:`.base.faults`)."""
+        ke = self.ke * self.kt_factor
+        res, ell, p = self.resistance, self.drive.phase_inductance, self.pole_pairs
+        return (short_circuit_torque(ke, res, ell, p, omega),
+                short_circuit_current(ke, res, ell, p, omega))
 
     def step(self, demand: float, theta: float, omega: float) -> float:
         """Advance one period under a torque demand (N m) at angle theta (rad) and speed omega
         (rad/s); return the period-mean delivered torque, N m."""
-        temp = self.temperature
+        temp, mag = self.temperature, self.magnet_temperature
         amb = self._ambient
         i0 = self.i_q
         i_max = self.i_max
+        if self._derating:
+            i_max = self.drive.current_limit(i_max, temp)
         i_ref = demand / (self._kt_at(theta) if self._compensate else self.kt)
         if i_ref > i_max:
             i_ref = i_max
@@ -115,23 +165,39 @@ class PMSM:
         elif i_ref < -i_max:
             i_ref = -i_max
             self.current_limited += 1
+        self.i_ref = i_ref
         res = self.r20 * (1 + self.alpha_cu * (temp - 20.0))
-        if self.ideal:
-            i1 = i_mean = i_ref
+        factor = self.kt_scale * (1 + self.alpha_br * (mag - 20.0))
+        state = self.state
+        if state == OPEN or state == SHORT:
+            if state == OPEN:
+                t = i1 = i_mean = loss = 0.0
+            else:
+                t, i_sc = self.short_circuit(omega)
+                i1 = i_mean = t / (1.5 * self.ke * factor) if factor > 0 else 0.0  # its i_q
+                loss = 1.5 * res * i_sc * i_sc
         else:
-            i1 = i_ref + (i0 - i_ref) * self._a
-            i_mean = i_ref + (i0 - i_ref) * self._mean
-            e = self.ke * omega
-            v_q = res * i_mean + self._ell_dt * (i1 - i0) + e
-            v_d = self.pole_pairs * omega * self.drive.phase_inductance * i_mean
-            if v_q * v_q + v_d * v_d > self._vmax2:
-                i1, i_mean = self._voltage_limited(i0, i_ref, v_q, v_d, e, res)
+            if self.ideal:
+                i1 = i_mean = i_ref
+            else:
+                i1 = i_ref + (i0 - i_ref) * self._a
+                i_mean = i_ref + (i0 - i_ref) * self._mean
+                e = self.ke * factor * omega
+                v_q = res * i_mean + self._ell_dt * (i1 - i0) + e
+                v_d = self.pole_pairs * omega * self.drive.phase_inductance * i_mean
+                if v_q * v_q + v_d * v_d > self._vmax2:
+                    i1, i_mean = self._voltage_limited(i0, i_ref, v_q, v_d, e, res)
+            loss = 1.5 * res * i_mean * i_mean
+            t = self._lookup(theta, i_mean) * factor
         self.i_q = i1
         self.i_mean = i_mean
-        self.temperature = temp = temp + self._dt_c * (
-            1.5 * res * i_mean * i_mean - (temp - amb) * self._cool)
-        self.idle = i1 == 0.0 and temp == amb and self._idle_torque_free
-        self.torque = t = self._lookup(theta, i_mean)
+        e11, e12, e21, e22, g1, g2 = self._heat
+        w, s = temp - amb, mag - amb
+        self.temperature = temp = amb + e11 * w + e12 * s + g1 * loss
+        self.magnet_temperature = mag = amb + e21 * w + e22 * s + g2 * loss
+        self.idle = (i1 == 0.0 and temp == amb and mag == amb and self._idle_torque_free
+                     and state != SHORT)
+        self.torque = t
         return t
 
     def _voltage_limited(self, i0: float, i_ref: float, v_q: float, v_d: float, e: float,

@@ -28,6 +28,7 @@ import numpy as np
 
 from .actuator import PMSM, ActuatorUnstable
 from .base.assets import MJCF
+from .base.faults import Fault
 from .base.params import Drive, Timing, check_fields
 from .base.units import ACTUATORS, AXES
 from .magnetics.design import ActuatorDesign
@@ -188,8 +189,8 @@ class Plant:
         self.actuators = [PMSM(torque_map, drive, timing.control_period, ideal_current_loop)
                           for _ in ACTUATORS]
         self.torque_limit = axis_torque_limit(torque_map)
-        self.magnets_hot = sum(a.magnets_hot for a in self.actuators)   # actuators, 0 to 4
         self.winding_limit = self.actuators[0].winding_limit   # degC, the same design each
+        self.magnet_limit = self.actuators[0].magnet_limit     # degC
         m = self.model
         self._qadr = [int(m.joint(a).qposadr[0]) for a in AXES]
         self._vadr = [int(m.joint(a).dofadr[0]) for a in AXES]
@@ -257,6 +258,9 @@ class Plant:
         mujoco.mj_forward(self.model, self.data)
         for act in self.actuators:
             act.reset()
+        # lanes: the share of its axis's demand each actuator takes, and each axis's limit
+        self.shares = [0.5] * len(ACTUATORS)
+        self.axis_limits = [self.torque_limit] * len(AXES)
         self._buffer = [(0.0, 0.0)] * self.d
         self._head = 0
         self.applied = (0.0, 0.0)   # demand reaching the actuators (delayed + local), N m
@@ -285,11 +289,11 @@ class Plant:
         omega_i, F) of the hand holding the grip (its impedance set by :meth:`set_hand`),
         whose torque K (theta_i - theta) + B (omega_i - omega) + F MuJoCo applies every
         physics step."""
-        lim = self.torque_limit
-        if u_pitch > lim or u_pitch < -lim or u_roll > lim or u_roll < -lim:
+        lp, lr = self.axis_limits
+        if u_pitch > lp or u_pitch < -lp or u_roll > lr or u_roll < -lr:
             self.saturated += 1
-            u_pitch = lim if u_pitch > lim else (-lim if u_pitch < -lim else u_pitch)
-            u_roll = lim if u_roll > lim else (-lim if u_roll < -lim else u_roll)
+            u_pitch = lp if u_pitch > lp else (-lp if u_pitch < -lp else u_pitch)
+            u_roll = lr if u_roll > lr else (-lr if u_roll < -lr else u_roll)
         if self.d:
             h = self._head
             up, ur = self._buffer[h]
@@ -304,13 +308,14 @@ class Plant:
         a = self.actuators
         ctrl = self._ctrl_arr
         c = self._ctrl
+        sh = self.shares
         try:
             if up != 0.0 or not (a[0].idle and a[1].idle):
-                ctrl[c[0]], ctrl[c[1]] = _pair(a[0], a[1], 0.5 * up, self.angles[0],
-                                               self.rates[0])
+                ctrl[c[0]], ctrl[c[1]] = _pair(a[0], a[1], sh[0] * up, sh[1] * up,
+                                               self.angles[0], self.rates[0])
             if ur != 0.0 or not (a[2].idle and a[3].idle):
-                ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], 0.5 * ur, self.angles[1],
-                                               self.rates[1])
+                ctrl[c[2]], ctrl[c[3]] = _pair(a[2], a[3], sh[2] * ur, sh[3] * ur,
+                                               self.angles[1], self.rates[1])
         except ActuatorUnstable as exc:
             self.diverged = f"actuator_instability: {exc}"
             self.angles = self.rates = self.hand_torque = (math.nan, math.nan)
@@ -338,6 +343,26 @@ class Plant:
         self.hand_torque = (kp * (tp - 0.5 * (p0 + p1)) + bp * (wp - 0.5 * (vp0 + vp1)) + fp,
                             kr * (tr - 0.5 * (r0 + r1)) + br * (wr - 0.5 * (vr0 + vr1)) + fr)
 
+    def inject(self, fault: Fault) -> None:
+        """A lane fault strikes its actuator now (:meth:`PMSM.fail`)."""
+        self.actuators[ACTUATORS.index(fault.target)].fail(fault)
+
+    def isolate(self, actuator: str) -> None:
+        """Reconfigure after a lane is found failed: its drive is switched off (share 0), the
+        surviving lane of the axis takes the whole demand (share 1) and the axis limit is one
+        actuator's. A shorted machine still brakes: isolating it cannot undo the short."""
+        if actuator not in ACTUATORS:
+            raise ValueError(f"actuator = {actuator!r}: allowed {', '.join(ACTUATORS)}")
+        i = ACTUATORS.index(actuator)
+        twin = i ^ 1
+        if self.shares[i] == 0.0:
+            return
+        if self.shares[twin] == 0.0:
+            raise ValueError(f"cannot isolate {actuator}: its twin {ACTUATORS[twin]} is "
+                             f"isolated already (the axis would have no actuator)")
+        self.shares[i], self.shares[twin] = 0.0, 1.0
+        self.axis_limits[i // 2] = self.torque_limit / 2
+
     def _diverge(self) -> None:
         """Name why the simulation cannot go on, and make the state NaN: MuJoCo reset it (or
         it is not finite), so the true state is lost."""
@@ -359,14 +384,17 @@ class Plant:
 NO_HAND = (0.0, 0.0)
 
 
-def _pair(a: PMSM, b: PMSM, demand: float, theta: float, omega: float) -> tuple[float, float]:
-    """Step the two actuators of an axis. They share demand, angle and speed, so when they are
-    alike and in the same state the second result equals the first and is copied, not
-    computed again."""
-    alike = (a.i_q == b.i_q and a.temperature == b.temperature and a.map is b.map
-             and a.drive is b.drive and a.ideal == b.ideal)
-    ta = a.step(demand, theta, omega)
+def _pair(a: PMSM, b: PMSM, demand_a: float, demand_b: float, theta: float, omega: float
+          ) -> tuple[float, float]:
+    """Step the two actuators of an axis. They share angle and speed (and, both lanes
+    healthy, the demand), so when they are alike and in the same state the second result
+    equals the first and is copied, not computed again."""
+    alike = (demand_a == demand_b and a.i_q == b.i_q and a.temperature == b.temperature
+             and a.magnet_temperature == b.magnet_temperature and a.state == b.state
+             and a.kt_scale == b.kt_scale and a.map is b.map and a.drive is b.drive
+             and a.ideal == b.ideal)
+    ta = a.step(demand_a, theta, omega)
     if alike:
         b.copy_state(a)
         return ta, ta
-    return ta, b.step(demand, theta, omega)
+    return ta, b.step(demand_b, theta, omega)

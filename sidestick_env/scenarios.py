@@ -23,6 +23,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from .base.faults import Fault, check_faults
 from .base.feel import AxisFeel, FeelLaw
 from .base.params import check_fields, real
 from .base.units import AXES, DEG, TRAVEL
@@ -159,6 +160,7 @@ class Scenario:
     source: str = ""                                  # which paper figure, or "ours"
     pilot: Pilot | None = None                        # a hand on the grip
     local_loop: LocalLoop | None = None               # the inceptor's local feel loop
+    faults: tuple[Fault, ...] = ()                    # lane and sensor faults (base.faults)
 
     def __post_init__(self) -> None:
         for name in ("name", "description", "source"):
@@ -189,6 +191,7 @@ class Scenario:
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"scenario {self.name!r}: {name} = {getattr(self, name)!r} "
                                 f"has the wrong type")
+        object.__setattr__(self, "faults", check_faults(self.faults, self.duration))
         if self.pilot is not None and self.plant.hand_mass:
             raise ValueError(f"scenario {self.name!r}: the hand's mass comes with the pilot "
                              f"(pilot.hand_mass); leave plant.hand_mass at 0")
@@ -293,6 +296,12 @@ class Scenario:
         except (KeyError, TypeError) as exc:
             raise ValueError(f"scenario: pilot or local_loop: {exc!r} is missing or "
                              f"malformed") from None
+        if "faults" in fields:
+            faults = fields["faults"]
+            if not isinstance(faults, (list, tuple)):
+                raise ValueError("scenario: faults must be a list of fault objects")
+            fields["faults"] = tuple(build(Fault, f, f"faults[{i}]")
+                                     for i, f in enumerate(faults))
         if fields.get("randomize") is not None:
             ranges = fields_of(fields["randomize"], "randomize")
             fields["randomize"] = build(RandomRanges, {

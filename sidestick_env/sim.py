@@ -35,6 +35,7 @@ import numpy as np
 from .base.assets import MJCF, TORQUE_MAP
 from .base.linear import PlantModel
 from .base.params import Drive, Timing, check_flag, check_type, describe, whole_ratio
+from .base.faults import SENSOR_STATE
 from .base.signals import SIMULATED
 from .base.units import AXES
 from .haptics import Renderer
@@ -123,6 +124,10 @@ class Simulation:
         self.end = self.n_steps
         self.terminated, self.termination = False, ""
         self._over = 0   # actuator periods ended with the winding above its limit
+        self._mag_over = 0   # ... with the magnets above theirs
+        self._faults = list(scenario.faults)   # still to strike, by time
+        self._sensor = None   # per axis: None (healthy), ("bias", rad) or ("frozen", rad)
+        self._sensor_state = _ZERO
         if self._render is not None:
             self._render.reset()
         self._held = None   # the hand and arm are set at the first step
@@ -150,6 +155,36 @@ class Simulation:
             self._terminate()
         self._update((u_pitch, u_roll), plant.saturated > before)
 
+    def _strike(self, t: float, measured: tuple[float, float]) -> None:
+        """The faults due at t_k (s) strike: a sensor's from this measurement (rad, per axis)
+        on, an actuator's for the period that starts now."""
+        while self._faults and self._faults[0].time <= t + 1e-12:
+            fault = self._faults.pop(0)
+            if fault.lane:
+                self.plant.inject(fault)
+                continue
+            i = AXES.index(fault.axis)
+            sensor = list(self._sensor or (None, None))
+            states = list(self._sensor_state)
+            states[i] = float(SENSOR_STATE[fault.kind])
+            if fault.kind == "sensor_bias":
+                sensor[i] = ("bias", fault.bias)
+            else:
+                sensor[i] = ("frozen", measured[i])
+            self._sensor, self._sensor_state = tuple(sensor), tuple(states)
+
+    def _sensed(self, angles: tuple[float, float]) -> tuple[float, float]:
+        """The measured angles as the (faulty) sensors report them."""
+        if self._sensor is None:
+            return angles
+        return tuple(a if f is None else (a + f[1] if f[0] == "bias" else f[1])
+                     for a, f in zip(angles, self._sensor))
+
+    def isolate(self, actuator: str) -> None:
+        """The lane monitor found ``actuator`` failed: switch its drive off, its twin takes the
+        axis's whole demand, the axis limit halves (:meth:`Plant.isolate`)."""
+        self.plant.isolate(actuator)
+
     def _terminate(self) -> None:
         """The simulation diverged in the last period: the episode ends here (:attr:`end`),
         with the reason in :attr:`termination`."""
@@ -173,17 +208,28 @@ class Simulation:
         nz = self._noise[i] if self._noise is not None else _NO_NOISE
         angle, rate = p.angles, p.rates
         temps = (a0.temperature, a1.temperature, a2.temperature, a3.temperature)
+        mags = (a0.magnet_temperature, a1.magnet_temperature, a2.magnet_temperature,
+                a3.magnet_temperature)
         lim = p.winding_limit   # the periods that end with a winding above it, counted
         if k and (temps[0] > lim or temps[1] > lim or temps[2] > lim or temps[3] > lim):
             self._over += (temps[0] > lim) + (temps[1] > lim) + (temps[2] > lim) + (temps[3] > lim)
+        lim = p.magnet_limit
+        if k and (mags[0] > lim or mags[1] > lim or mags[2] > lim or mags[3] > lim):
+            self._mag_over += (mags[0] > lim) + (mags[1] > lim) + (mags[2] > lim) + (mags[3] > lim)
+        measured = (angle[0] + nz[0], angle[1] + nz[2])
+        t = k * self.timing.control_period
+        if self._faults and self._faults[0].time <= t + 1e-12:
+            self._strike(t, measured)
+        if self._sensor is not None:
+            measured = self._sensed(measured)
         hand = p.hand_torque
         force = _ZERO if hand is NO_HAND else (hand[0] / p.grip_arm, hand[1] / p.grip_arm)
         r = self._render
         self.values = {
-            "time": k * self.timing.control_period,
+            "time": t,
             "angle": angle,
             "rate": rate,
-            "measured_angle": (angle[0] + nz[0], angle[1] + nz[2]),
+            "measured_angle": measured,
             "measured_rate": (rate[0] + nz[1], rate[1] + nz[3]),
             "reference": (ref[0], ref[2]),
             "reference_rate": (ref[1], ref[3]),
@@ -207,8 +253,13 @@ class Simulation:
             "passivity_energy": r.observed if r is not None else _ZERO,
             "overridden": r.overridden if r is not None else _NO_OVERRIDE,
             "over_temperature": self._over,
-            "magnet_over_temperature": k * p.magnets_hot,   # magnets at ambient: constant
+            "magnet_over_temperature": self._mag_over,
             "termination": self.termination,
+            "magnet_temperature": mags,
+            "current_reference": (a0.i_ref, a1.i_ref, a2.i_ref, a3.i_ref),
+            "lane_state": (float(a0.state), float(a1.state), float(a2.state), float(a3.state)),
+            "lane_share": tuple(p.shares),
+            "sensor_state": self._sensor_state,
         }
 
     # --- construction --------------------------------------------------------------------

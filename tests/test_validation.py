@@ -331,8 +331,8 @@ def test_any_trajectory_file_gives_a_trajectory_or_a_value_error(tmp_path_factor
 def test_drive_and_plant_figures_are_validated():
     with pytest.raises(TypeError, match="bus_voltage = '28' is not a number"):
         Drive(bus_voltage="28")
-    with pytest.raises(ValueError, match="thermal_resistance = -1"):
-        Drive(thermal_resistance=-1)
+    with pytest.raises(ValueError, match="derating_start = 150 degC must be below"):
+        Drive(derating_start=150.0)
     with pytest.raises(TypeError, match="damping = True"):
         PlantChanges(damping=True)
     with pytest.raises(ValueError, match="noise.rate = nan"):

@@ -63,20 +63,40 @@ class Drive:
     phase_inductance: float = figure(5e-4, "H", "assumed", "ironless winding, large magnetic gap")
     current_bandwidth: float = figure(
         1000.0, "Hz", "assumed", "closed-loop current (i_q) bandwidth, i_d held at 0")
-    thermal_resistance: float = figure(2.5, "K/W", "assumed", "winding to ambient")
-    ambient_temperature: float = figure(20.0, "degC", "assumed", "also the magnet temperature")
+    ambient_temperature: float = figure(
+        20.0, "degC", "assumed", "air around the actuators; the winding and the structure "
+        "(housing, rotor, magnets) start at it (two-node network, magnetics.thermal)")
     ripple_compensation: bool = figure(
         False, "", "assumed", "i_q reference from the map's Kt(theta) instead of the mean Kt "
         "(torque-ripple compensation; off: plain field-oriented control)")
+    derating: bool = figure(
+        False, "", "assumed", "current limit falls linearly with the winding temperature from "
+        "derating_start to zero at derating_end (off: rated current at any temperature)")
+    derating_start: float = figure(120.0, "degC", "assumed", "winding temperature where the "
+                                   "derating begins")
+    derating_end: float = figure(140.0, "degC", "paper", "winding temperature of zero current: "
+                                 "the epoxy's 140 degC (paper 2.2)")
 
     def __post_init__(self) -> None:
         check_fields(self, {"bus_voltage": (1.0, 1000.0, "V"),
                             "phase_inductance": (1e-7, 1.0, "H"),
                             "current_bandwidth": (1.0, 1e5, "Hz"),
-                            "thermal_resistance": (1e-3, 1e4, "K/W"),
-                            "ambient_temperature": (-60.0, 120.0, "degC")})
-        object.__setattr__(self, "ripple_compensation",
-                           check_flag("ripple_compensation", self.ripple_compensation))
+                            "ambient_temperature": (-60.0, 120.0, "degC"),
+                            "derating_start": (-60.0, 500.0, "degC"),
+                            "derating_end": (-60.0, 500.0, "degC")})
+        if not self.derating_start < self.derating_end:
+            raise ValueError(f"derating_start = {self.derating_start:g} degC must be below "
+                             f"derating_end = {self.derating_end:g} degC")
+        for name in ("ripple_compensation", "derating"):
+            object.__setattr__(self, name, check_flag(name, getattr(self, name)))
+
+    def current_limit(self, i_max: float, winding_temperature: float) -> float:
+        """The current limit (A) at the winding temperature (degC): ``i_max`` without
+        derating, else ``i_max`` up to derating_start falling linearly to 0 at derating_end."""
+        if not self.derating or winding_temperature <= self.derating_start:
+            return i_max
+        x = (self.derating_end - winding_temperature) / (self.derating_end - self.derating_start)
+        return i_max * x if x > 0.0 else 0.0
 
     @property
     def max_phase_voltage(self) -> float:

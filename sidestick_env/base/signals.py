@@ -119,8 +119,8 @@ SIGNALS: tuple[Signal, ...] = (
       "insulation limit (the design's `winding_max_temperature`, 140 degC for the reference) "
       "so far"),
     S("magnet_over_temperature", "periods", ONE, "actuator periods with the magnets above "
-      "their demagnetisation limit (`magnet_max_temperature`, 165 degC) so far; the model "
-      "holds the magnets at the ambient temperature (no thermal node of their own yet)"),
+      "their demagnetisation limit (`magnet_max_temperature`, 165 degC) so far (the magnets at "
+      "the structure node of the two-node thermal network)"),
     S("termination", "", ONE, "why the episode ended early, empty while it runs: "
       "`mujoco_instability: ...` (MuJoCo met a NaN, infinite or huge qpos, qvel, qacc or ctrl "
       "and reset or ignored it), `actuator_instability: ...` (a current far beyond rated: the "
@@ -129,6 +129,18 @@ SIGNALS: tuple[Signal, ...] = (
       text=True),
     S("reward", "rad^2", ONE, "-sum over the controlled axes of (r - theta)^2 after the period",
       group="reward", source=ENV),
+    S("magnet_temperature", "degC", ACTUATOR, "magnet temperature of each actuator at the end "
+      "of the period: the structure node (housing and rotor) of its two-node thermal network",
+      group="temperature", role="light", line=1.0),
+    S("current_reference", "A", ACTUATOR, "the q-axis current each drive was asked for "
+      "(its share of the demand over Kt, limited): what the lane monitor compares i_q with",
+      group="current", role="ref", line=1.0, shown=False),
+    S("lane_state", "", ACTUATOR, "the true state of each actuator lane in the period from t_k "
+      "(base.faults.LANE_STATE): 0 healthy, 1 open circuit, 2 short circuit, 3 Kt loss", STATE),
+    S("lane_share", "", ACTUATOR, "share of its axis's demand each actuator takes in the period "
+      "from t_k: 0.5 each, 1 and 0 once the monitor has isolated a lane", STATE),
+    S("sensor_state", "", AXIS, "the true state of each axis's position sensor at t_k "
+      "(base.faults.SENSOR_STATE): 0 healthy, 1 biased, 2 frozen", STATE),
 )
 del S
 BY_NAME: dict[str, Signal] = {s.name: s for s in SIGNALS}

@@ -170,6 +170,16 @@ class ThermalNetwork:
         heat = 1.5 * self.resistance_20 * self.copper_tempco * current ** 2 / cw
         return -g / cw + heat, g / cw, g / cs, -(g + h) / cs
 
+    def step_coefficients(self, dt: float) -> tuple[float, float, float, float, float, float]:
+        """The exact step of ``dt`` (s) at a constant power P (W) into the winding, on the
+        deviations (w, s) from ambient: ``w' = e11 w + e12 s + g1 P``,
+        ``s' = e21 w + e22 s + g2 P``; returns (e11, e12, e21, e22, g1, g2)."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"thermal step: dt = {dt!r} s must be finite and > 0")
+        e, q = _expm_and_integral(*self._matrix(), dt)
+        c = 1.0 / self.winding_capacity
+        return (*e, q[0] * c, q[2] * c)
+
     def resistance(self, winding_temperature: float) -> float:
         """Mean phase resistance at the winding temperature (degC), ohm."""
         return self.resistance_20 * (1 + self.copper_tempco * (winding_temperature - 20.0))
@@ -279,11 +289,7 @@ class ThermalState:
 
     def _coefficients(self, dt: float) -> tuple[float, ...]:
         if dt != self._dt:
-            if not (math.isfinite(dt) and dt > 0):
-                raise ValueError(f"thermal step: dt = {dt!r} s must be finite and > 0")
-            e, q = _expm_and_integral(*self.network._matrix(), dt)
-            c = 1.0 / self.network.winding_capacity
-            self._k = (*e, q[0] * c, q[2] * c)
+            self._k = self.network.step_coefficients(dt)
             self._dt = dt
         return self._k
 
