@@ -16,6 +16,7 @@ from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
 from .lqr import LQR
+from .monitor import LaneMonitor
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
 # name -> (class, constructor options, one-line description)
@@ -48,6 +49,6 @@ def make(name: str, **options: Any):
     return policy
 
 
-__all__ = ["LQR", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
+__all__ = ["LQR", "LaneMonitor", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
            "FilteredSmithPredictor"]

@@ -192,6 +192,12 @@ class AdaptiveOptimalSMC(LQR):
         self.reaching_violations = 0
         self._tel = {}
 
+    def reconfigure(self, model: PlantModel) -> None:
+        """A new axis limit mid-episode: the clip and the surface's integration bound
+        follow it; the surface, the predictor and the inertia estimate keep their state."""
+        super().reconfigure(model)
+        self._sigma_max = SIGMA_MAX * model.torque_limit
+
     def __call__(self, obs) -> np.ndarray:
         theta, omega, ref, ref_rate = observation(obs, "AdaptiveOptimalSMC")
         x1, x2 = self.predictor.predict(theta, omega)

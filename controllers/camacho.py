@@ -80,6 +80,10 @@ class CamachoSMC(Policy):
                           if self.variant == "integrating" else None)
         self._tel = {}
 
+    def reconfigure(self, model: PlantModel) -> None:
+        """A new axis limit mid-episode (a lane lost): the predictor clips to it from now on."""
+        self.limit = check_model(model, "CamachoSMC").torque_limit
+
     def __call__(self, obs) -> np.ndarray:
         theta, omega, ref, ref_rate = observation(obs, "CamachoSMC")
         g = self.gains

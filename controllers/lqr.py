@@ -81,6 +81,11 @@ class LQR(Policy):
         self.predictor = make_predictor(self.predictor_name, model)
         self._tel = {"theta_pred": 0.0, "omega_pred": 0.0, "u": 0.0}
 
+    def reconfigure(self, model: PlantModel) -> None:
+        """A new axis limit mid-episode (a lane lost): clip to it from now on; the gain and
+        the predictor's state stay (the limit does not enter the DARE)."""
+        self.limit = check_model(model, type(self).__name__).torque_limit
+
     def __call__(self, obs) -> np.ndarray:
         theta, omega, ref, ref_rate = observation(obs, "LQR")
         x1, x2 = self.predictor.predict(theta, omega)

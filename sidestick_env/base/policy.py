@@ -27,7 +27,9 @@ class Policy:
     Hooks (override as needed): :meth:`telemetry` (internal signals this step, recorded by the
     episode runner and described by :attr:`telemetry_signals`), :meth:`params` (the figures
     that shaped it, JSON-ready), :meth:`observe_truth` (told the true plant after the reset:
-    for oracle studies only; a real controller does not know it).
+    for oracle studies only; a real controller does not know it), :meth:`reconfigure` (told
+    mid-episode that its axis now has another model: after a lane failure, the halved torque
+    limit).
     """
 
     name: str = "policy"          # a subclass without its own is named after its class
@@ -53,6 +55,11 @@ class Policy:
     def observe_truth(self, model: PlantModel) -> None:
         pass
 
+    def reconfigure(self, model: PlantModel) -> None:
+        """The axis changed mid-episode (a lane isolated: ``model.torque_limit`` halved):
+        design against ``model`` from now on, keeping the episode's state. The default does
+        nothing (a law that knows no limit)."""
+
 
 class _Adapted(Policy):
     """Any object with ``reset(model)`` and ``__call__(obs)``, with the hooks it has."""
@@ -66,7 +73,7 @@ class _Adapted(Policy):
         self.name = getattr(obj, "name", type(obj).__name__)
         self.telemetry_signals = tuple(getattr(obj, "telemetry_signals", ()))
         self.reset = obj.reset
-        for hook in ("telemetry", "params", "observe_truth"):
+        for hook in ("telemetry", "params", "observe_truth", "reconfigure"):
             if callable(getattr(obj, hook, None)):
                 setattr(self, hook, getattr(obj, hook))
 
@@ -145,6 +152,11 @@ class PerAxis(Policy):
     def observe_truth(self, models: Sequence[PlantModel]) -> None:
         for p, m in zip(self.policies, models):
             p.observe_truth(m)
+
+    def reconfigure(self, models: Sequence[PlantModel]) -> None:
+        """Each copy told its axis's model (only the changed ones need to differ)."""
+        for p, m in zip(self.policies, models):
+            p.reconfigure(m)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         n = len(OBSERVATION)

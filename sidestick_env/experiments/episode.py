@@ -10,6 +10,7 @@ recordings and its JSON read.
 
 from __future__ import annotations
 
+import dataclasses
 import operator
 from dataclasses import dataclass, field
 from itertools import chain
@@ -21,7 +22,8 @@ import numpy as np
 from ..base import files
 from ..base.policy import PerAxis, as_policy
 from ..base.signals import ACTUATOR, AXIS, BY_NAME, COUNTS, SIMULATED, STATE, Signal
-from ..base.units import AXES
+from ..base.monitor import Monitor
+from ..base.units import ACTUATORS, AXES
 from ..scenarios import Scenario
 
 
@@ -140,7 +142,8 @@ def _array(what: str, values: Any) -> np.ndarray:
 
 
 def run_episode(env, policy, seed: int | None = None,
-                progress: Callable[[int, int], None] | None = None) -> Trajectory:
+                progress: Callable[[int, int], None] | None = None,
+                monitor: Monitor | None = None, reconfigure: bool = True) -> Trajectory:
     """Run ``policy`` on ``env`` (``Sidestick-v0``, wrapped or not) for one whole episode.
 
     ``policy`` follows :class:`~sidestick_env.base.policy.Policy` (or just has ``reset`` and
@@ -149,6 +152,12 @@ def run_episode(env, policy, seed: int | None = None,
     (``observe_truth``, a no-op unless it is an oracle). ``progress(k, n)`` is called every
     100 steps. An episode that terminates (the simulation diverged) ends there: the
     trajectory holds the periods that ran, and :attr:`Trajectory.termination` says why.
+
+    ``monitor`` (:class:`~sidestick_env.base.monitor.Monitor`, e.g. ``controllers.LaneMonitor``)
+    reads every period's step record; with ``reconfigure``, each lane it finds failed is
+    switched off (its twin takes the axis's demand, the axis limit halves) and the policy is
+    told the halved limit (``reconfigure``); without, it only reports. Its report is in
+    ``meta["monitor"]``.
     """
     base = env.unwrapped
     obs, info = env.reset(seed=seed)
@@ -168,12 +177,19 @@ def run_episode(env, policy, seed: int | None = None,
     ax = [AXES.index(a) for a in base.axes]
     columns = _Columns(n)
     records, rewards, tel = [sim.values], [], []
+    if monitor is not None:
+        monitor.reset(base.timing.control_period, sim.torque_map.rated_current)
+        models = list(models)
     for k in range(n):
         u = policy(obs)
         tel.append(policy.telemetry())
         obs, reward, terminated, truncated, info = env.step(u)
         rewards.append(reward)
         records.append(sim.values)
+        if monitor is not None:
+            found = monitor.update(sim.values)
+            if found and reconfigure:
+                _reconfigure(sim, policy, models, base.axes, found)
         if len(rewards) == BLOCK:   # into columns now: a long episode stays in bounded memory
             columns.add(*_block(records, rewards, tel, ax))
             records, rewards, tel = [records[-1]], [], []
@@ -183,7 +199,26 @@ def run_episode(env, policy, seed: int | None = None,
             break
     if rewards:
         columns.add(*_block(records, rewards, tel, ax))
-    return _trajectory(base, policy, seed, columns, records[-1], truth)
+    traj = _trajectory(base, policy, seed, columns, records[-1], truth)
+    if monitor is not None:
+        traj.meta["monitor"] = monitor.report() | {"reconfigure": bool(reconfigure)}
+    return traj
+
+
+def _reconfigure(sim, policy, models: list, axes: tuple[str, ...], found: tuple[str, ...]
+                 ) -> None:
+    """Switch the failed lanes off and tell the policy its axes' new limits."""
+    for actuator in found:
+        i = ACTUATORS.index(actuator)
+        if sim.plant.shares[i ^ 1] == 0.0:
+            continue   # its twin is off already: no lane left to take the demand
+        sim.isolate(actuator)
+        axis = AXES[i // 2]
+        if axis in axes:
+            j = axes.index(axis)
+            models[j] = dataclasses.replace(models[j],
+                                            torque_limit=sim.plant.axis_limits[i // 2])
+    policy.reconfigure(models[0] if len(models) == 1 else models)
 
 
 def column(values: list[dict], signal: Signal, axes: list[int]) -> np.ndarray:
