@@ -66,6 +66,7 @@ class LaneMonitor(Monitor):
 
     def reset(self, dt: float, rated_current: float) -> None:
         self._dt = dt
+        self.rated_current = rated_current
         self._limit = self.floor * rated_current
         self._count = [0] * len(ACTUATORS)
         self._k = 0
@@ -117,6 +118,7 @@ class LaneMonitor(Monitor):
 
     def report(self) -> dict[str, Any]:
         return {"monitor": self.name, "params": self.params(),
+                "rated_current_A": self.rated_current,
                 "detected": dict(self.detected),
                 "max_current_residual_A": dict(zip(ACTUATORS, self.max_residual)),
                 "sensor_flagged": dict(self.sensor_flagged),

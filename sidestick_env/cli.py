@@ -337,6 +337,90 @@ def cmd_codesign(args: argparse.Namespace) -> int:
     return 0
 
 
+@batched
+def cmd_faults(args: argparse.Namespace) -> int:
+    """Lane faults, detection, reconfiguration and the 5-minute endurance (issue 12)."""
+    from .base.files import write
+    from .base.tables import assumptions_table, fmt, table
+    from .base.units import DEG
+    from .experiments import faults
+
+    _paths(args, "rrd")
+    out = check_folder(args.out, "--out")
+    check_writable(out / "faults.json", "--out")
+    result = faults.run(episodes=args.episodes,
+                        progress=lambda text: print(f"  running {text}", file=sys.stderr))
+
+    def ms(x):
+        return "-" if x is None else f"{1e3 * x:.0f}"
+
+    def deg(x):
+        return "-" if x is None else f"{x / DEG:.2f}"
+
+    print(f"\n== Transients: each fault on the pitch axis at {faults.FAULT_TIME:g} s (stick at "
+          f"rest), the paper's step at 0.2 s; against the same controller without fault "
+          f"(recovered: deviation within {100 * faults.BAND:g} % of the step; '-' never)")
+    print(table(["controller", "fault", "reconfigured", "detected s", "latency ms",
+                 "from demand ms", "peak error deg", "peak deviation deg", "recovery s",
+                 "final deviation deg"],
+                [[r["controller"], r["label"], "yes" if r["reconfigure"] else "no",
+                  fmt(r["detected_s"]), ms(r["latency_s"]), ms(r["latency_from_demand_s"]),
+                  deg(r["peak_error_rad"]), deg(r["peak_deviation_rad"]),
+                  fmt(r["recovery_time_s"]), deg(r["final_deviation_rad"])]
+                 for r in result["transients"]]))
+    sensor = [r for r in result["transients"] if r["fault"]["kind"] not in faults.LANE_FAULTS]
+    print("  sensor faults are flagged (angle against the integrated rate) at: "
+          + ", ".join(f"{r['controller']} {r['fault']['kind']} {fmt(r['sensor_flagged_s'])} s"
+                      for r in sensor) + " (reported only: one angle sensor per axis)")
+    print("\n== False alarms of the lane monitor on fault-free seeded random episodes")
+    print(table(["controller", "episodes", "duration s", "lane false alarms", "sensor flags",
+                 "max current residual A", "max sensor residual mrad"],
+                [[c, v["episodes"], v["duration_s"], v["lane_false_alarms"], v["sensor_flags"],
+                  v["max_current_residual_A"], 1e3 * v["max_sensor_residual_rad"]]
+                 for c, v in result["false_alarms"].items()]))
+    e = result["endurance"]
+    lim = e["limits_degC"]
+    print(f"\n== Endurance: pitch_a alone against 3.2 N m (limits: winding {lim['winding']:g} "
+          f"degC, magnets {lim['magnets']:g} degC; derating from {e['derating']['derating_start']:g} "
+          f"to zero at {e['derating']['derating_end']:g} degC)")
+    print(table(["case", "held s", "peak winding degC", "margin K", "peak magnets degC",
+                 "margin K", "min torque N m", "max shortfall N m", "requirement holds"],
+                [[k, v["duration_s"], v["peak_winding_degC"], v["winding_margin_K"],
+                  v["peak_magnets_degC"], v["magnet_margin_K"], v["min_torque_N_m"],
+                  v["torque_shortfall_max_N_m"], "yes" if v["holds"] else "NO"]
+                 for k, v in e["cases"].items()]))
+    full = next((v for k, v in e["cases"].items() if k.startswith("full")), None)
+    if full is not None:
+        d = full["quasi_static_max_difference_K"]
+        print(f"  full simulation: {full['simulated_s']:g} s in {full['wall_s']:.1f} s; lane "
+              f"loss detected at {fmt(full['detected_s'])} s; stick at most "
+              f"{full['max_angle_deg']:.2f} deg off (at the end {full['angle_at_end_deg']:.3f}"
+              f" deg); the quasi-static equivalent within {d['winding']:.3f} K (winding), "
+              f"{d['magnets']:.3f} K (magnets) of it")
+    for k, v in e["cases"].items():
+        if v.get("winding_limit_reached_s") is not None:
+            print(f"  {k}: the winding reaches its limit at {v['winding_limit_reached_s']:.0f} s")
+    print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
+    print(assumptions_table(result["assumptions"] + result["thermal_parameters"]
+                            + result["thermal_network"]))
+    runs, endurance_run = result.pop("_runs"), result.pop("_endurance_run")
+    curves = e.pop("_curves")
+    written = [write(out / "faults.json", result, indent=1)]
+    result["_runs"], result["_endurance_run"], e["_curves"] = runs, endurance_run, curves
+    written += faults.figures(result, out)
+    if args.rrd:
+        from .experiments.recording import record
+
+        record(args.rrd, {(f"lane_fault_{case}", c): t for (case, c), t in runs.items()},
+               name="sidestick faults")
+        written.append(Path(args.rrd))
+    print(f"\n{len(runs) + 1} simulated runs and {sum(v['episodes'] for v in result['false_alarms'].values())} "
+          f"random episodes in {result['elapsed_s']:.0f} s; wrote:")
+    for path in written:
+        print(f"  {path}")
+    return 0
+
+
 def controllers_registry() -> dict:
     import controllers
 
@@ -386,6 +470,17 @@ def build_parser() -> argparse.ArgumentParser:
     fp.add_argument("--no-map", dest="map", action="store_false",
                     help="skip the stability map")
     fp.set_defaults(func=cmd_feel)
+
+    from .experiments.faults import FALSE_ALARM_EPISODES
+
+    gp = sub.add_parser("faults", help="lane faults, their detection and reconfiguration, the "
+                        "5-minute endurance on one lane")
+    gp.add_argument("--out", default="results", help="folder for faults.json and figures")
+    gp.add_argument("--rrd", default=None, help="also write a rerun recording of the transients")
+    gp.add_argument("--episodes", type=whole(0, 1000), default=FALSE_ALARM_EPISODES,
+                    metavar="N", help="fault-free random episodes per controller for the false "
+                    f"alarm rate (0 to 1000, default {FALSE_ALARM_EPISODES})")
+    gp.set_defaults(func=cmd_faults)
 
     from .experiments.codesign import LEVELS
 

@@ -389,6 +389,33 @@ def _haptic() -> list[Scenario]:
 SCENARIOS |= {s.name: s for s in _haptic()}
 
 
+FAULT_TIME = 0.1        # s, a latent lane fault strikes while the stick rests (lane_fault)
+FAULT_STEP_TIME = 0.2   # s, the manoeuvre that reveals it
+PILOT_PUSH = 3.2        # N m, the pilot's 2 daN at the 0.16 m grip (paper 2.2, Table 1)
+
+
+def _faulted() -> list[Scenario]:
+    """Scenarios with faults (DESIGN §7a); :mod:`.experiments.faults` varies the fault."""
+    return [
+        Scenario("lane_fault",
+                 f"pitch_b's drive trips (open circuit) at {FAULT_TIME:g} s while the stick "
+                 f"rests; the paper's step 0 -> 0.261 rad at {FAULT_STEP_TIME:g} s reveals it",
+                 2.0, {"pitch": Step(PAPER_STEP, FAULT_STEP_TIME)},
+                 faults=(Fault("open_circuit", "pitch_b", FAULT_TIME),), source="ours (DESIGN §7a)"),
+        Scenario("endurance_5min",
+                 "pitch_b failed (open circuit) from the start; a relaxed pilot pushes the pitch "
+                 f"grip with {PILOT_PUSH:g} N m (rising over 1 s) for 300 s while the stick is "
+                 "held at the centre: pitch_a alone holds 3.2 N m for 5 minutes",
+                 300.0, {"pitch": Step(0.0)},
+                 pilot=Pilot("relaxed", force={"pitch": Profile(((0.0, 0.0),
+                                                                 (1.0, PILOT_PUSH)))}),
+                 faults=(Fault("open_circuit", "pitch_b", 0.0),), source="paper §2.2"),
+    ]
+
+
+SCENARIOS |= {s.name: s for s in _faulted()}
+
+
 def get_scenario(name: str | Scenario) -> Scenario:
     """A scenario by name (or the scenario itself), with a clear error for an unknown name."""
     if isinstance(name, Scenario):

@@ -47,6 +47,10 @@ USER_ERRORS = [
     ["design", "optimize", "--starts", "0"], ["design", "optimize", "--starts", "-3"],
     ["design", "optimize", "--max-mass", "-1"], ["design", "optimize", "--sweep", "-1"],
     ["design", "optimize", "--seed", "-1"], ["design", "optimize", "--design", "{misprint}"],
+    # faults
+    ["faults", "--out", "{file}"], ["faults", "--rrd", "{dir}"],
+    ["faults", "--rrd", "{missing}/f.rrd"], ["faults", "--episodes", "-1"],
+    ["faults", "--episodes", "x"], ["faults", "--episodes", "1001"],
     # the command itself
     [], ["fly"], ["design"], ["run", "extra"],
 ]

@@ -63,7 +63,7 @@ class Fault:
                              f"{', '.join(targets)} ({'an actuator' if targets is ACTUATORS else 'an axis'})")
         object.__setattr__(self, "time", check_range("fault.time", self.time, 0.0, MAX_TIME, "s"))
         object.__setattr__(self, "fraction",
-                           check_range("fault.fraction", self.fraction, 0.0, 1.0, ""))
+                           check_range("fault.fraction", self.fraction, 0.0, 1.0, "of Kt"))
         object.__setattr__(self, "bias",
                            check_range("fault.bias", self.bias, -MAX_BIAS, MAX_BIAS, "rad"))
         if self.kind == "kt_loss" and not self.fraction > 0:
