@@ -72,6 +72,7 @@ class LaneMonitor(Monitor):
         self._k = 0
         self.detected: dict[str, float] = {}
         self.max_residual = [0.0] * len(ACTUATORS)   # A, largest |i_ref - i_q| seen
+        self.max_ratio = [0.0] * len(ACTUATORS)      # largest residual / its threshold
         self._history: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
         self.sensor_flagged: dict[str, float] = {}
         self.max_sensor_residual = [0.0] * len(AXES)
@@ -90,7 +91,10 @@ class LaneMonitor(Monitor):
                 self.max_residual[i] = r
             if share == 0.0 or ACTUATORS[i] in self.detected:
                 continue
-            self._count[i] = self._count[i] + 1 if r > floor + ratio * abs(ref) else 0
+            limit = floor + ratio * abs(ref)
+            if r > self.max_ratio[i] * limit:
+                self.max_ratio[i] = r / limit
+            self._count[i] = self._count[i] + 1 if r > limit else 0
             if self._count[i] >= self.persistence:
                 self.detected[ACTUATORS[i]] = t
                 found.append(ACTUATORS[i])
@@ -121,5 +125,6 @@ class LaneMonitor(Monitor):
                 "rated_current_A": self.rated_current,
                 "detected": dict(self.detected),
                 "max_current_residual_A": dict(zip(ACTUATORS, self.max_residual)),
+                "max_residual_over_threshold": dict(zip(ACTUATORS, self.max_ratio)),
                 "sensor_flagged": dict(self.sensor_flagged),
                 "max_sensor_residual_rad": dict(zip(AXES, self.max_sensor_residual))}

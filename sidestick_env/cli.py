@@ -358,15 +358,16 @@ def cmd_faults(args: argparse.Namespace) -> int:
         return "-" if x is None else f"{x / DEG:.2f}"
 
     print(f"\n== Transients: each fault on the pitch axis at {faults.FAULT_TIME:g} s (stick at "
-          f"rest), the paper's step at 0.2 s; against the same controller without fault "
-          f"(recovered: deviation within {100 * faults.BAND:g} % of the step; '-' never)")
+          f"rest), the paper's step at 0.2 s; the error added = the angle's deviation from the "
+          f"same controller's fault-free run (recovered: within {100 * faults.BAND:g} % of the "
+          f"step for good; '-' never within the 2 s; 18 deg = the stop)")
     print(table(["controller", "fault", "reconfigured", "detected s", "latency ms",
-                 "from demand ms", "peak error deg", "peak deviation deg", "recovery s",
-                 "final deviation deg"],
+                 "from demand ms", "peak error added deg", "recovery s", "final deviation deg",
+                 "max angle deg"],
                 [[r["controller"], r["label"], "yes" if r["reconfigure"] else "no",
                   fmt(r["detected_s"]), ms(r["latency_s"]), ms(r["latency_from_demand_s"]),
-                  deg(r["peak_error_rad"]), deg(r["peak_deviation_rad"]),
-                  fmt(r["recovery_time_s"]), deg(r["final_deviation_rad"])]
+                  deg(r["peak_deviation_rad"]), fmt(r["recovery_time_s"]),
+                  deg(r["final_deviation_rad"]), deg(r["max_angle_rad"])]
                  for r in result["transients"]]))
     sensor = [r for r in result["transients"] if r["fault"]["kind"] not in faults.LANE_FAULTS]
     print("  sensor faults are flagged (angle against the integrated rate) at: "
@@ -374,9 +375,12 @@ def cmd_faults(args: argparse.Namespace) -> int:
                       for r in sensor) + " (reported only: one angle sensor per axis)")
     print("\n== False alarms of the lane monitor on fault-free seeded random episodes")
     print(table(["controller", "episodes", "duration s", "lane false alarms", "sensor flags",
-                 "max current residual A", "max sensor residual mrad"],
+                 "max current residual A", "of its threshold", "max sensor residual mrad",
+                 "of its threshold"],
                 [[c, v["episodes"], v["duration_s"], v["lane_false_alarms"], v["sensor_flags"],
-                  v["max_current_residual_A"], 1e3 * v["max_sensor_residual_rad"]]
+                  v["max_current_residual_A"], v["max_residual_over_threshold"],
+                  1e3 * v["max_sensor_residual_rad"],
+                  v["max_sensor_residual_rad"] / result["monitor"]["sensor_threshold_rad"]]
                  for c, v in result["false_alarms"].items()]))
     e = result["endurance"]
     lim = e["limits_degC"]
@@ -401,8 +405,7 @@ def cmd_faults(args: argparse.Namespace) -> int:
         if v.get("winding_limit_reached_s") is not None:
             print(f"  {k}: the winding reaches its limit at {v['winding_limit_reached_s']:.0f} s")
     print("\nFigures that shaped these results (source: paper, design notes, or assumed):")
-    print(assumptions_table(result["assumptions"] + result["thermal_parameters"]
-                            + result["thermal_network"]))
+    print(assumptions_table(result["assumptions"]))
     runs, endurance_run = result.pop("_runs"), result.pop("_endurance_run")
     curves = e.pop("_curves")
     written = [write(out / "faults.json", result, indent=1)]

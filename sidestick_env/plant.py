@@ -7,7 +7,8 @@ the actuator design, :mod:`.magnetics.rotor`) as a body at the MJCF's ``rotor_<a
 mount site, whose frame is the actuator's: z its axis, x through the middle of the arc.
 :class:`Plant` advances one control period at a time: torque demand per axis -> saturation at
 the axis limit (counted) -> transport delay t_d -> plus the local loop's torque -> the two
-actuators of the axis share the demand equally -> MuJoCo integrates with the load torques and,
+actuators of the axis share the demand (equally; once a failed lane is isolated,
+:meth:`Plant.isolate`, the survivor takes it all and the axis limit halves) -> MuJoCo integrates with the load torques and,
 when a hand holds the grip, the hand's impedance: its stiffness and damping are the joint's
 passive spring (its rest angle the arm's aim) and extra joint damping, so MuJoCo applies them
 every physics step (the damping implicitly, as it does the mechanism's own).

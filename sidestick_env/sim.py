@@ -41,6 +41,7 @@ from .base.units import AXES
 from .haptics import Renderer
 from .magnetics.torque_map import TorqueMap
 from .magnetics.design import ActuatorDesign
+from .magnetics.thermal import ThermalNetwork, ThermalParameters
 from .plant import (NO_HAND, Plant, axis_torque_limit, inertia_and_damping, nominal_parameters,
                     rotor_key)
 from .scenarios import Scenario
@@ -322,6 +323,12 @@ class Simulation:
         return PlantModel(J=j, B=b, delay=nominal.delay, dt=nominal.dt,
                           torque_limit=nominal.torque_limit, axis=axis)
 
+    def _network(self) -> ThermalNetwork:
+        """Each actuator's two-node thermal network (the actuators' own, once built)."""
+        if self.plant is not None:
+            return self.plant.actuators[0].network
+        return ThermalNetwork.of(self.torque_map.actuator_design() or ActuatorDesign())
+
     def assumptions(self) -> list[dict[str, Any]]:
         """Every assumed figure that shapes this simulation's results."""
         rows = describe(self.timing, "timing.") + describe(self.drive, "drive.")
@@ -338,6 +345,7 @@ class Simulation:
             {"name": "ideal_current_loop", "value": self.ideal_current_loop, "unit": "",
              "source": "assumed", "note": ""},
         ]
+        rows += ThermalParameters().rows() + self._network().rows()
         for axis in AXES:
             j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
             rows.append({"name": f"nominal.{axis}.J", "value": j, "unit": "kg m^2",

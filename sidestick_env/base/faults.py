@@ -85,7 +85,7 @@ class Fault:
 
     def label(self) -> str:
         figure = (f" {100 * self.fraction:g} %" if self.kind == "kt_loss" else
-                  f" {self.bias:g} rad" if self.kind == "sensor_bias" else "")
+                  f" {self.bias:.3g} rad" if self.kind == "sensor_bias" else "")
         return f"{self.kind}{figure} on {self.target} at {self.time:g} s"
 
     def to_dict(self) -> dict[str, Any]:

@@ -5,11 +5,12 @@ and the 5-minute 3.2 N m requirement on one lane (``sidestick faults``).
   (t = 0.1 s) before the paper's step at 0.2 s reveals it; each controller runs with the lane
   monitor (:class:`controllers.LaneMonitor`) reconfiguring (the failed lane isolated, the
   survivor taking the demand, the controller told the halved limit) and without (the monitor
-  only reports), against the same controller's fault-free run. Per run: the detection time
-  and its latency from the fault, the peak error ``|r - theta|`` after the fault, the peak
-  deviation from the fault-free run and the recovery time (the last time the deviation
-  exceeds :data:`BAND` of the step, from the fault; None if it never comes back), the final
-  deviation.
+  only reports), against the same controller's fault-free run. Per run: the detection time,
+  its latency from the fault and from the first demand that reveals it, the peak error the
+  fault adds (the peak deviation of the angle from the fault-free run; the raw peak tracking
+  error ``|r - theta|`` after the fault is the step itself), the recovery time (the last time
+  the deviation exceeds :data:`BAND` of the step, from the fault; None if it never comes
+  back) and the final deviation.
 * **False alarms.** The monitor on fault-free seeded ``random`` episodes: how many it flags.
 * **Endurance.** ``endurance_5min`` (pitch_b failed, a pilot pushing 3.2 N m for 300 s) in the
   full simulation from the hot soak, then its thermal part again by :func:`quasi_static`: the
@@ -96,7 +97,7 @@ def transient(traj: Trajectory, base: Trajectory, fault: Fault) -> dict[str, Any
         "latency_from_demand_s": (None if detected is None or revealed is None
                                   else detected - revealed),
         "sensor_flagged_s": report["sensor_flagged"].get(fault.axis),
-        "peak_error_rad": float(np.max(np.abs(ref - theta)[after])),
+        "peak_tracking_error_rad": float(np.max(np.abs(ref - theta)[after])),
         "peak_deviation_rad": float(np.max(dev[after])),
         "recovery_time_s": (0.0 if out_of_band.size == 0 else
                             float(traj.time[out_of_band[-1]] + traj.meta["dt"] - fault.time)
@@ -141,7 +142,7 @@ def false_alarms(episodes: int = FALSE_ALARM_EPISODES, controllers_: tuple[str, 
     for c in controllers_:
         progress(f"false alarms: {episodes} random episodes with {c}")
         env = _env(scenario)
-        lanes, sensors, residual, sensor_residual = [], [], 0.0, 0.0
+        lanes, sensors, residual, sensor_residual, ratio = [], [], 0.0, 0.0, 0.0
         import controllers
 
         for seed in range(episodes):
@@ -153,11 +154,13 @@ def false_alarms(episodes: int = FALSE_ALARM_EPISODES, controllers_: tuple[str, 
             if r["sensor_flagged"]:
                 sensors.append(seed)
             residual = max(residual, *r["max_current_residual_A"].values())
+            ratio = max(ratio, *r["max_residual_over_threshold"].values())
             sensor_residual = max(sensor_residual, *r["max_sensor_residual_rad"].values())
         out[c] = {"episodes": episodes, "duration_s": scenario.duration,
                   "lane_false_alarms": len(lanes), "lane_false_alarm_seeds": lanes,
                   "sensor_flags": len(sensors), "sensor_flag_seeds": sensors,
                   "max_current_residual_A": residual,
+                  "max_residual_over_threshold": ratio,
                   "max_sensor_residual_rad": sensor_residual}
     return out
 
@@ -339,14 +342,16 @@ def figures(result: dict[str, Any], out) -> list:
             ax = axes[i][j]
             ax.plot(base.time, base["reference"][:, 0] / DEG, "k:", lw=0.8, label="reference")
             ax.plot(base.time, base["angle"][:, 0] / DEG, color="0.6", lw=1.6, label="fault-free")
-            on = runs[(name, c)] if (name, c) in runs else None
+            on = runs.get((name, c))
             off = runs.get((name + "_no_reconf", c))
+            seen = on is not None and on.meta["monitor"]["detected"]
             if on is not None:
                 ax.plot(on.time, on["angle"][:, 0] / DEG, color=hex_color(c), lw=1.2,
-                        label="reconfigured")
-            if off is not None:
+                        label="reconfigured" if seen else "faulted (monitor: not seen)")
+            if off is not None and (seen or on is None):
                 ax.plot(off.time, off["angle"][:, 0] / DEG, color=hex_color(c), lw=1.0,
-                        ls="--", label="not reconfigured" if name in LANE_FAULTS else "faulted")
+                        ls="--", label="not reconfigured" if name in LANE_FAULTS else
+                        "faulted (no lane to switch)")
             ax.axvline(FAULT_TIME, color="r", lw=0.6)
             ax.set_title(f"{c}: {fault_cases()[name].label()}", fontsize=9)
             ax.set_ylabel("pitch (deg)")
@@ -361,39 +366,48 @@ def figures(result: dict[str, Any], out) -> list:
 
     endure = result["endurance"]
     limits = endure["limits_degC"]
-    fig, (a, b) = plt.subplots(2, 1, figsize=(9, 7), sharex=True,
-                               gridspec_kw={"height_ratios": [2, 1]})
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex="col",
+                             gridspec_kw={"height_ratios": [2, 1]})
+    (a, a_long), (b, b_long) = axes
     traj = result.get("_endurance_run")
     if traj is not None:
         i = ACTUATORS.index(SURVIVOR)
         k = slice(None, None, 100)
-        a.plot(traj.time[k] / 60, traj["temperature"][k, i], color="C3", lw=2.0,
-               label=f"winding ({SURVIVOR}, full simulation)")
-        a.plot(traj.time[k] / 60, traj["magnet_temperature"][k, i], color="C0", lw=2.0,
-               label="magnets (full simulation)")
+        a.plot(traj.time[k] / 60, traj["temperature"][k, i], color="C3", lw=2.5, alpha=0.6,
+               label=f"winding ({SURVIVOR}), full simulation")
+        a.plot(traj.time[k] / 60, traj["magnet_temperature"][k, i], color="C0", lw=2.5,
+               alpha=0.6, label="magnets, full simulation")
         b.plot(traj.time[k] / 60, -traj["delivered_torque"][k, 0], color="k", lw=1.2,
-               label="torque, full simulation")
+               label="full simulation")
     for name, qs in endure["_curves"].items():
-        if qs["time"][-1] > 301:
-            continue
-        style = "--" if "derating" in name else ":"
-        a.plot(qs["time"] / 60, qs["winding"], color="C3", ls=style, lw=1.0,
-               label=f"winding, {name}")
-        a.plot(qs["time"] / 60, qs["magnets"], color="C0", ls=style, lw=1.0)
-        b.plot(qs["time"] / 60, qs["torque"], ls=style, lw=1.0, label=name)
-    a.axhline(limits["winding"], color="C3", lw=0.8)
-    a.text(0.1, limits["winding"], "winding limit (epoxy)", color="C3", va="bottom", fontsize=8)
-    a.axhline(limits["magnets"], color="C0", lw=0.8)
-    a.text(0.1, limits["magnets"], "magnet limit (SmCo)", color="C0", va="bottom", fontsize=8)
-    a.set_ylabel("temperature (degC)")
-    a.set_title("endurance_5min: pitch_b failed, pitch_a alone against a 3.2 N m push")
-    a.grid(alpha=0.3)
-    a.legend(fontsize=7)
-    b.axhline(PILOT_PUSH, color="0.5", lw=0.8)
-    b.set_ylabel("torque held (N m)")
-    b.set_xlabel("time (min)")
-    b.grid(alpha=0.3)
-    b.legend(fontsize=7)
+        long = qs["time"][-1] > 301
+        ta, tb = (a_long, b_long) if long else (a, b)
+        style = "--" if "derating" in name else ("-" if long else ":")
+        short = name.replace("quasi-static, ", "")
+        ta.plot(qs["time"] / 60, qs["winding"], color="C3", ls=style, lw=1.0,
+                label=f"winding, {short}")
+        ta.plot(qs["time"] / 60, qs["magnets"], color="C0", ls=style, lw=1.0,
+                label=f"magnets, {short}")
+        tb.plot(qs["time"] / 60, qs["torque"], ls=style, lw=1.0, label=short)
+    for ax in (a, a_long):
+        ax.axhline(limits["winding"], color="C3", lw=0.8)
+        ax.text(0.1, limits["winding"], "winding limit (epoxy)", color="C3", va="bottom",
+                fontsize=8)
+        ax.axhline(limits["magnets"], color="C0", lw=0.8)
+        ax.text(0.1, limits["magnets"], "magnet limit (SmCo)", color="C0", va="bottom",
+                fontsize=8)
+        ax.set_ylabel("temperature (degC)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="center right")
+    a.set_title("endurance_5min: pitch_b failed, pitch_a alone against 3.2 N m", fontsize=10)
+    a_long.set_title("the same push held 30 min (quasi-static), without and with derating",
+                     fontsize=10)
+    for ax in (b, b_long):
+        ax.axhline(PILOT_PUSH, color="0.5", lw=0.8)
+        ax.set_ylabel("torque held (N m)")
+        ax.set_xlabel("time (min)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     paths.append(files.save_figure(fig, out / "endurance.png", dpi=100))
     plt.close(fig)
