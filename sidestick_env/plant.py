@@ -260,8 +260,9 @@ class Plant:
         for act in self.actuators:
             act.reset()
         # lanes: the share of its axis's demand each actuator takes, and each axis's limit
-        self.shares = [0.5] * len(ACTUATORS)
+        self.shares = (0.5,) * len(ACTUATORS)
         self.axis_limits = [self.torque_limit] * len(AXES)
+        self.lane_states = (0.0,) * len(ACTUATORS)   # the actuators' LANE_STATE codes
         self._buffer = [(0.0, 0.0)] * self.d
         self._head = 0
         self.applied = (0.0, 0.0)   # demand reaching the actuators (delayed + local), N m
@@ -347,6 +348,7 @@ class Plant:
     def inject(self, fault: Fault) -> None:
         """A lane fault strikes its actuator now (:meth:`PMSM.fail`)."""
         self.actuators[ACTUATORS.index(fault.target)].fail(fault)
+        self.lane_states = tuple(float(a.state) for a in self.actuators)
 
     def isolate(self, actuator: str) -> None:
         """Reconfigure after a lane is found failed: its drive is switched off (share 0), the
@@ -361,7 +363,9 @@ class Plant:
         if self.shares[twin] == 0.0:
             raise ValueError(f"cannot isolate {actuator}: its twin {ACTUATORS[twin]} is "
                              f"isolated already (the axis would have no actuator)")
-        self.shares[i], self.shares[twin] = 0.0, 1.0
+        shares = list(self.shares)
+        shares[i], shares[twin] = 0.0, 1.0
+        self.shares = tuple(shares)
         self.axis_limits[i // 2] = self.torque_limit / 2
 
     def _diverge(self) -> None:

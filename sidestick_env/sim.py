@@ -258,8 +258,8 @@ class Simulation:
             "termination": self.termination,
             "magnet_temperature": mags,
             "current_reference": (a0.i_ref, a1.i_ref, a2.i_ref, a3.i_ref),
-            "lane_state": (float(a0.state), float(a1.state), float(a2.state), float(a3.state)),
-            "lane_share": tuple(p.shares),
+            "lane_state": p.lane_states,
+            "lane_share": p.shares,
             "sensor_state": self._sensor_state,
         }
 
