@@ -256,3 +256,29 @@ def test_endurance_quasi_static_equals_the_simulation_and_stays_under_the_limits
     assert derated["winding"].max() < limits["winding"] and derated["torque"].min() < 3.2
     print(f"\n300 s from {faults.HOT_SOAK:g} degC: winding {a['winding'].max():.1f} degC, "
           f"magnets {a['magnets'].max():.1f} degC")
+
+
+def test_faults_command_prints_and_writes_its_results(tmp_path, monkeypatch, capsys):
+    """``sidestick faults`` end to end on a shortened endurance (12 s, the 30-minute hold cut to
+    10 minutes) and 2 random episodes: the tables, faults.json and both figures."""
+    import json
+
+    from sidestick_env import scenarios
+    from sidestick_env.cli import main
+
+    short = dataclasses.replace(SCENARIOS["endurance_5min"], duration=12.0)
+    monkeypatch.setitem(scenarios.SCENARIOS, "endurance_5min", short)
+    monkeypatch.setattr(faults, "LONG_HOLD", 600.0)
+    assert main(["faults", "--out", str(tmp_path), "--episodes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "== Transients" in out and "== Endurance" in out and "requirement holds" in out
+    result = json.loads((tmp_path / "faults.json").read_text())
+    assert {r["case"] for r in result["transients"]} == set(faults.fault_cases())
+    opened = [r for r in result["transients"] if r["case"] == "open_circuit"]
+    assert all(r["latency_from_demand_s"] == pytest.approx(0.003) for r in opened)
+    full = result["endurance"]["cases"]["full simulation, 55 degC soak"]
+    assert full["simulated_s"] == 12.0 and full["holds"]
+    assert result["false_alarms"]["lqr"]["episodes"] == 2
+    assert any(r["name"].startswith("thermal.") for r in result["assumptions"])
+    for name in ("faults_transients.png", "endurance.png"):
+        assert (tmp_path / name).stat().st_size > 10_000

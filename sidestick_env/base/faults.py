@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 from .params import check_range
 from .units import ACTUATORS, AXES
@@ -52,7 +52,6 @@ class Fault:
     time: float = 0.0
     fraction: float = 0.0
     bias: float = 0.0
-    source: ClassVar[str] = "assumed"
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:

@@ -45,6 +45,7 @@ QUASI_STATIC_STEP = 0.1     # s, the equivalent's thermal step
 LONG_HOLD = 1800.0          # s, the hold beyond the requirement (quasi-static only)
 FALSE_ALARM_EPISODES = 100
 SURVIVOR = "pitch_a"        # the lane left when pitch_b fails
+SETTLED = 10.0              # s, the push's transient is over: the hold is judged from here
 
 
 def fault_cases() -> dict[str, Fault]:
@@ -216,7 +217,7 @@ def endurance(full: bool = True, progress: Callable[[str], None] = lambda s: Non
         traj = _run(scenario, "aosmc", True, drive=hot)
         seconds = time.perf_counter() - t0
         i = ACTUATORS.index(SURVIVOR)
-        hold = traj.time >= 10.0
+        hold = traj.time >= SETTLED
         delivered = -traj["delivered_torque"][:, 0]
         full_case = _case(traj.time, traj["temperature"][:, i], traj["magnet_temperature"][:, i],
                           delivered, hold, design_limits)
@@ -247,7 +248,7 @@ def endurance(full: bool = True, progress: Callable[[str], None] = lambda s: Non
         progress(f"endurance: {name}")
         qs = quasi_static(duration, ambient, drive)
         case = _case(qs["time"], qs["winding"], qs["magnets"], qs["torque"],
-                     qs["time"] >= 1.0, design_limits)
+                     qs["time"] >= 1.0, design_limits)   # from the push fully risen
         over = np.flatnonzero(qs["winding"] > design_limits["winding"])
         case["winding_limit_reached_s"] = float(qs["time"][over[0]]) if over.size else None
         out["cases"][name] = case
