@@ -169,7 +169,7 @@ class PMSM:
         res = self.r20 * (1 + self.alpha_cu * (temp - 20.0))
         factor = self.kt_scale * (1 + self.alpha_br * (mag - 20.0))
         state = self.state
-        if state == OPEN or state == SHORT:
+        if state and state != KT_LOSS:   # the drive is lost
             if state == OPEN:
                 t = i1 = i_mean = loss = 0.0
             else:
