@@ -18,6 +18,10 @@ A scenario's pilot (:mod:`.pilot`) puts a hand on the grip whose impedance torqu
 applies every physics step; its local loop (:mod:`.haptics`) renders the feel each period
 beside the policy's torque, which arrives through the t_d path.
 
+A scenario's faults (:mod:`.base.faults`) strike at their times: a lane fault on its actuator
+for the period from t_k on, a sensor fault on the angle measured at t_k; :meth:`Simulation.
+isolate` is a lane monitor's reconfiguration (the failed lane off, its twin taking the demand).
+
 The gymnasium env (:mod:`.env`) is a thin wrapper around it.
 
 May import: base, magnetics, plant, pilot, haptics, scenarios.
