@@ -25,6 +25,7 @@ May import: ``sidestick_env.base`` only.
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Any, Mapping
 
 from sidestick_env.base.monitor import Monitor
@@ -73,7 +74,8 @@ class LaneMonitor(Monitor):
         self.detected: dict[str, float] = {}
         self.max_residual = [0.0] * len(ACTUATORS)   # A, largest |i_ref - i_q| seen
         self.max_ratio = [0.0] * len(ACTUATORS)      # largest residual / its threshold
-        self._history: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
+        self._history: deque = deque()   # (angles, rates) of the window's periods
+        self._rate_sum = [0.0] * len(AXES)
         self.sensor_flagged: dict[str, float] = {}
         self.max_sensor_residual = [0.0] * len(AXES)
 
@@ -102,18 +104,23 @@ class LaneMonitor(Monitor):
         return tuple(found)
 
     def _sensor(self, values: Mapping[str, Any], t: float) -> None:
-        """The angle's change over the window against the trapezoidal integral of the rate."""
+        """The angle's change over the window against the trapezoidal integral of the rate
+        (a running sum of the window's rates)."""
         h = self._history
-        h.append((values["measured_angle"], values["measured_rate"]))
-        n = self.sensor_window
-        if len(h) <= n:
+        new = (values["measured_angle"], values["measured_rate"])
+        h.append(new)
+        sums = self._rate_sum
+        for i in range(len(AXES)):
+            sums[i] += new[1][i]
+        if len(h) <= self.sensor_window:
             return
-        del h[0]
+        old = h.popleft()
+        first = h[0]
         dt = self._dt
         for i, axis in enumerate(AXES):
-            moved = h[-1][0][i] - h[0][0][i]
-            rates = [x[1][i] for x in h]
-            integral = dt * (sum(rates) - 0.5 * (rates[0] + rates[-1]))
+            sums[i] -= old[1][i]
+            moved = new[0][i] - first[0][i]
+            integral = dt * (sums[i] - 0.5 * (first[1][i] + new[1][i]))
             r = abs(moved - integral)
             if r > self.max_sensor_residual[i]:
                 self.max_sensor_residual[i] = r

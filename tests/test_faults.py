@@ -206,7 +206,9 @@ def test_sensor_faults_reach_the_controller():
     import gymnasium as gym
 
     traj = run_episode(gym.make("sidestick_env:Sidestick-v0", scenario=sc), controllers.LQR(),
-                       seed=0)
+                       seed=0, monitor=controllers.LaneMonitor())
+    assert traj.meta["monitor"]["sensor_flagged"] == {"pitch": pytest.approx(0.3)}   # the jump
+    assert traj.meta["monitor"]["detected"] == {}   # no lane blamed
     after = traj.time >= 0.3 - 1e-9
     np.testing.assert_allclose(traj["measured_angle"][after, 0] - traj["angle"][after, 0],
                                0.01, atol=1e-12)
