@@ -350,6 +350,8 @@ class Simulation:
              "source": "assumed", "note": ""},
         ]
         rows += ThermalParameters().rows() + self._network().rows()
+        rows += [{"name": f"fault.{f.target}", "value": f.kind, "unit": "", "source": "assumed",
+                  "note": f.label()} for f in scenario.faults]
         for axis in AXES:
             j, b = nominal_parameters(str(self.mjcf), self.rotor)[axis]
             rows.append({"name": f"nominal.{axis}.J", "value": j, "unit": "kg m^2",

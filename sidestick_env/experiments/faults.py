@@ -292,8 +292,12 @@ def run(episodes: int = FALSE_ALARM_EPISODES, full_endurance: bool = True,
     endure, traj = endurance(full_endurance, progress)
     from ..magnetics.thermal import ThermalParameters
 
-    tm_env = _env(SCENARIOS["lane_fault"]).unwrapped
+    tm_env = _env(dataclasses.replace(SCENARIOS["lane_fault"], faults=())).unwrapped
     pmsm = tm_env.plant.actuators[0]
+    cases = [{"name": f"fault case {name}", "value": f.kind, "unit": "", "source": "assumed",
+              "note": f.label()} for name, f in fault_cases().items()]
+    monitor = [{"name": f"monitor.{k}", "value": v, "unit": "", "source": "assumed",
+                "note": "controllers.LaneMonitor"} for k, v in _monitor_params().items()]
     result = {
         "transients": rows, "false_alarms": alarms, "endurance": endure,
         "monitor": _monitor_params(), "faults": {k: f.to_dict() for k, f in
@@ -305,7 +309,9 @@ def run(episodes: int = FALSE_ALARM_EPISODES, full_endurance: bool = True,
                           "peak_drag_speed_rad_s": pmsm.r20 / (pmsm.pole_pairs
                                                                * pmsm.drive.phase_inductance)},
         "thermal_network": pmsm.network.rows(), "thermal_parameters": ThermalParameters().rows(),
-        "assumptions": tm_env.assumptions(),
+        "assumptions": tm_env.assumptions() + cases + monitor + [
+            {"name": "endurance ambient", "value": HOT_SOAK, "unit": "degC", "source": "assumed",
+             "note": "the magnetics' hot soak (OperatingPoint.start_temperature): the full run"}],
         "elapsed_s": 0.0,
     }
     result["elapsed_s"] = time.perf_counter() - t0
