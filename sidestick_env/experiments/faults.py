@@ -363,8 +363,7 @@ def figures(result: dict[str, Any], out) -> list:
             ax.set_title(f"{c}: {fault_cases()[name].label()}", fontsize=9)
             ax.set_ylabel("pitch (deg)")
             ax.grid(alpha=0.3)
-            if i == 0:
-                ax.legend(fontsize=7, loc="lower right")
+            ax.legend(fontsize=6, loc="lower right")
     for ax in axes[-1]:
         ax.set_xlabel("time t (s)")
     fig.tight_layout()
