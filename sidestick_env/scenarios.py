@@ -23,6 +23,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from .base.faults import Fault, check_faults
 from .base.feel import AxisFeel, FeelLaw
 from .base.params import check_fields, real
 from .base.units import AXES, DEG, TRAVEL
@@ -159,6 +160,7 @@ class Scenario:
     source: str = ""                                  # which paper figure, or "ours"
     pilot: Pilot | None = None                        # a hand on the grip
     local_loop: LocalLoop | None = None               # the inceptor's local feel loop
+    faults: tuple[Fault, ...] = ()                    # lane and sensor faults (base.faults)
 
     def __post_init__(self) -> None:
         for name in ("name", "description", "source"):
@@ -189,6 +191,7 @@ class Scenario:
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"scenario {self.name!r}: {name} = {getattr(self, name)!r} "
                                 f"has the wrong type")
+        object.__setattr__(self, "faults", check_faults(self.faults, self.duration))
         if self.pilot is not None and self.plant.hand_mass:
             raise ValueError(f"scenario {self.name!r}: the hand's mass comes with the pilot "
                              f"(pilot.hand_mass); leave plant.hand_mass at 0")
@@ -293,6 +296,12 @@ class Scenario:
         except (KeyError, TypeError) as exc:
             raise ValueError(f"scenario: pilot or local_loop: {exc!r} is missing or "
                              f"malformed") from None
+        if "faults" in fields:
+            faults = fields["faults"]
+            if not isinstance(faults, (list, tuple)):
+                raise ValueError("scenario: faults must be a list of fault objects")
+            fields["faults"] = tuple(build(Fault, f, f"faults[{i}]")
+                                     for i, f in enumerate(faults))
         if fields.get("randomize") is not None:
             ranges = fields_of(fields["randomize"], "randomize")
             fields["randomize"] = build(RandomRanges, {
@@ -378,6 +387,33 @@ def _haptic() -> list[Scenario]:
 
 
 SCENARIOS |= {s.name: s for s in _haptic()}
+
+
+FAULT_TIME = 0.1        # s, a latent lane fault strikes while the stick rests (lane_fault)
+FAULT_STEP_TIME = 0.2   # s, the manoeuvre that reveals it
+PILOT_PUSH = 3.2        # N m, the pilot's 2 daN at the 0.16 m grip (paper 2.2, Table 1)
+
+
+def _faulted() -> list[Scenario]:
+    """Scenarios with faults (DESIGN §7a); :mod:`.experiments.faults` varies the fault."""
+    return [
+        Scenario("lane_fault",
+                 f"pitch_b's drive trips (open circuit) at {FAULT_TIME:g} s while the stick "
+                 f"rests; the paper's step 0 -> 0.261 rad at {FAULT_STEP_TIME:g} s reveals it",
+                 2.0, {"pitch": Step(PAPER_STEP, FAULT_STEP_TIME)},
+                 faults=(Fault("open_circuit", "pitch_b", FAULT_TIME),), source="ours (DESIGN §7a)"),
+        Scenario("endurance_5min",
+                 "pitch_b failed (open circuit) from the start; a relaxed pilot pushes the pitch "
+                 f"grip with {PILOT_PUSH:g} N m (rising over 1 s) for 300 s while the stick is "
+                 "held at the centre: pitch_a alone holds 3.2 N m for 5 minutes",
+                 300.0, {"pitch": Step(0.0)},
+                 pilot=Pilot("relaxed", force={"pitch": Profile(((0.0, 0.0),
+                                                                 (1.0, PILOT_PUSH)))}),
+                 faults=(Fault("open_circuit", "pitch_b", 0.0),), source="paper §2.2"),
+    ]
+
+
+SCENARIOS |= {s.name: s for s in _faulted()}
 
 
 def get_scenario(name: str | Scenario) -> Scenario:
