@@ -17,6 +17,7 @@ from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
 from .learned import LearnedPolicy
 from .lqr import LQR
+from .monitor import LaneMonitor
 from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
 # name -> (class, constructor options, one-line description)
@@ -69,6 +70,6 @@ def from_spec(spec: str) -> tuple[str, Callable[[], Any], str]:
     return label, lambda: LearnedPolicy(path, name=label), what
 
 
-__all__ = ["LQR", "LearnedPolicy", "from_spec", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
+__all__ = ["LQR", "LaneMonitor", "LearnedPolicy", "from_spec", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
            "FilteredSmithPredictor"]
