@@ -5,8 +5,8 @@ actuator -> plant -> scenarios -> sim -> env -> controllers (a separate package 
 only base) -> experiments (episodes, metrics, comparison, plots, recordings) -> cli.
 
 Importing the package is light (no MuJoCo, no gymnasium): the names below load on first use,
-and ``Sidestick-v0`` is registered with gymnasium as soon as gymnasium is imported, before or
-after this package.
+and ``Sidestick-v0`` (and ``SidestickStep-v0``, the learning task on the nominal step) is
+registered with gymnasium as soon as gymnasium is imported, before or after this package.
 """
 
 from __future__ import annotations

@@ -110,7 +110,8 @@ class SidestickEnv(gym.Env):
     m + 1 periods from now, saturated, N m): with them the state is Markov (the delayed
     problem is not without them). With ``normalize=True`` the observation is float32, angles
     and references over the 18 deg stop, rates over sqrt(4 T_max 18 deg / J_nom) (the rate the
-    full torque reaches from rest stop to stop; ``env.scales``), pending demands over T_max,
+    full torque reaches from rest stop to stop, J_nom of the lighter controlled axis;
+    ``env.scales``), pending demands over T_max,
     and the box is finite: +-{OBS_BOUND:g} for angles and rates, +-1 for the pending demands
     (a value outside it, such as a reference beyond 36 deg, is not clipped).
 
