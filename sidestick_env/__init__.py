@@ -6,8 +6,8 @@ vector env) -> controllers (a separate package that imports only base) -> experi
 (episodes, metrics, comparison, sweeps, plots, recordings) -> cli.
 
 Importing the package is light (no MuJoCo, no gymnasium): the names below load on first use,
-and ``Sidestick-v0`` is registered with gymnasium as soon as gymnasium is imported, before or
-after this package.
+and ``Sidestick-v0`` (and ``SidestickStep-v0``, the learning task on the nominal step) is
+registered with gymnasium as soon as gymnasium is imported, before or after this package.
 """
 
 from __future__ import annotations
@@ -33,6 +33,10 @@ def _register(gymnasium) -> None:
         gymnasium.register(id="Sidestick-v0", entry_point="sidestick_env.env:SidestickEnv",
                            vector_entry_point="sidestick_env.vector:SidestickVectorEnv",
                            order_enforce=False, disable_env_checker=True)
+    if "SidestickStep-v0" not in gymnasium.registry:   # the learning task (env.STEP_TASK)
+        gymnasium.register(id="SidestickStep-v0", entry_point="sidestick_env.env:step_task",
+                           max_episode_steps=100, order_enforce=False,
+                           disable_env_checker=True)
 
 
 wrapt.register_post_import_hook(_register, "gymnasium")

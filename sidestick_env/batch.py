@@ -32,7 +32,8 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from .actuator import ActuatorUnstable
+from .actuator import KT_LOSS, SHORT, ActuatorUnstable
+from .base.faults import LANE_STATE, SENSOR_STATE, short_circuit_torque
 from .base.params import Drive, Timing
 from .base.signals import SIMULATED
 from .base.units import ACTUATORS, AXES
@@ -47,7 +48,8 @@ _AXIS_OF = np.array([0, 0, 1, 1])
 # a reset copies them before it writes its rows (so values already handed out never change)
 _SHARED = ("angles", "rates", "applied", "hand_torque", "demand", "applied_load", "i_mean",
            "temperature", "torque", "saturated", "over", "sat_flag", "current_limited",
-           "voltage_limited")   # the axis of each actuator (pitch_a, pitch_b, roll_a, roll_b)
+           "voltage_limited", "magnet_temperature", "i_ref", "mag_over", "lane_state",
+           "shares", "sensor_state", "axis_limits")   # the axis of each actuator (pitch_a, pitch_b, roll_a, roll_b)
 
 
 def _offset(model: mujoco.MjModel, bit: mujoco.mjtState) -> int:
@@ -119,9 +121,13 @@ class BatchSimulation:
         self._sensors = np.zeros((n, plant.n_sub, m.nsensordata))
         acts = plant.actuators   # constants per actuator, (4,): a fault is one more array
         c = {name: np.array([getattr(a, name) for a in acts], dtype=float) for name in (
-            "kt", "i_max", "r20", "alpha_cu", "pole_pairs", "_a", "_mean", "_ell_dt",
-            "_vmax2", "_cool", "_dt_c", "_ambient", "ke")}
+            "kt", "i_max", "r20", "alpha_cu", "alpha_br", "pole_pairs", "_a", "_mean",
+            "_ell_dt", "_vmax2", "_ambient", "ke")}
         c["L"] = np.array([a.drive.phase_inductance for a in acts])
+        for j, name in enumerate(("e11", "e12", "e21", "e22", "g1", "g2")):   # two-node heat
+            c[name] = np.array([a._heat[j] for a in acts])
+        self._drive = acts[0].drive
+        self._derating = acts[0]._derating
         self._c = c
         self._ideal = acts[0].ideal
         self._compensate = acts[0]._compensate
@@ -130,7 +136,7 @@ class BatchSimulation:
         self.d = plant.d
         self.n_sub = plant.n_sub
         self.winding_limit = plant.winding_limit
-        self.magnets_hot = plant.magnets_hot
+        self.magnet_limit = plant.magnet_limit
         self.grip_arm = plant.grip_arm
         z2, z4 = np.zeros((n, 2)), np.zeros((n, 4))
         self.angles, self.rates, self.applied, self.hand_torque = z2, z2.copy(), z2.copy(), z2.copy()
@@ -139,6 +145,17 @@ class BatchSimulation:
         self.current_limited = np.zeros((n, 4), dtype=np.int64)
         self.voltage_limited = np.zeros((n, 4), dtype=np.int64)
         self.idle = np.zeros((n, 4), dtype=bool)
+        self.magnet_temperature, self.i_ref = z4.copy(), z4.copy()
+        self.lane_state = z4.copy()        # LANE_STATE codes, as floats (the signal)
+        self.kt_scale = np.ones((n, 4))    # Kt left by a kt_loss fault
+        self.shares = np.full((n, 4), 0.5)
+        self.axis_limits = np.full((n, 2), self.torque_limit)
+        self.mag_over = np.zeros(n, dtype=np.int64)
+        self.sensor_state = z2.copy()      # SENSOR_STATE codes per axis, as floats
+        self._sensor_value = z2.copy()     # the bias, or the frozen reading (rad)
+        self._stop = np.zeros((n, 4))      # rad: pitch low, high, roll low, high
+        self._faults: list[list] = [[] for _ in range(n)]   # per stick, still to strike
+        self._next = np.full(n, np.inf)    # s, the time of each stick's next fault
         self.buffer = np.zeros((n, max(self.d, 1), 2))
         self.saturated = np.zeros(n, dtype=np.int64)
         self.sat_flag = np.zeros(n, dtype=bool)
@@ -165,15 +182,37 @@ class BatchSimulation:
         self._ready = True
 
     # --- episode -------------------------------------------------------------------------
-    def reset(self, rngs) -> None:
-        """Reset the sticks given: ``rngs`` a list of N generators, or {index: generator}."""
+    def reset(self, rngs, start: dict[str, Any] | None = None) -> None:
+        """Reset the sticks given: ``rngs`` a list of N generators, or {index: generator};
+        ``start`` (each stick's): the checked reset options of :func:`.env.reset_options`
+        (the episode's scenario, with a pilot and a local loop as the template has or not;
+        the initial angles and rates, rad and rad/s, pitch and roll)."""
         items = rngs.items() if isinstance(rngs, dict) else enumerate(rngs)
         items = list(items)
         if not isinstance(rngs, dict) and len(items) != self.n:
             raise ValueError(f"reset: {len(items)} generators for {self.n} sticks")
+        start = start or {}
+        sc = start.get("scenario")
+        if sc is not None and ((sc.pilot is None) != (not self._pilot)
+                               or (sc.local_loop is None) != (not self._loop)
+                               or sc.duration != self.scenario.duration):
+            raise ValueError(f"reset option scenario {sc.name!r}: a batch of "
+                             f"{self.scenario.name!r} takes only scenarios of its duration "
+                             f"with{'' if self._pilot else 'out'} a pilot and "
+                             f"with{'' if self._loop else 'out'} a local loop")
+        angle, rate = start.get("angle"), start.get("rate")
         for n, (i, rng) in enumerate(items):
             sim = self.sims[i]
-            sim.reset(rng)
+            if sc is None:
+                sim.reset(rng)
+            else:   # (as the single env: the template back afterwards)
+                template, sim.scenario = sim.scenario, sc
+                try:
+                    sim.reset(rng)
+                finally:
+                    sim.scenario = template
+            if angle is not None or rate is not None:   # Simulation.start_at
+                sim.plant.set_state(angle or (0.0, 0.0), rate or (0.0, 0.0))
             if not self._ready:
                 self._layout()
             if n == 0:
@@ -195,8 +234,15 @@ class BatchSimulation:
         for arr in (self.i_q, self.i_mean, self.torque, self.current_limited,
                     self.voltage_limited):
             arr[i] = 0
-        self.temperature[i] = self._c["_ambient"]
+        self.temperature[i] = self.magnet_temperature[i] = self._c["_ambient"]
         self.idle[i] = self._torque_free
+        self.i_ref[i] = self.lane_state[i] = 0.0
+        self.kt_scale[i], self.shares[i], self.axis_limits[i] = 1.0, 0.5, self.torque_limit
+        self.mag_over[i] = 0
+        self.sensor_state[i] = self._sensor_value[i] = 0.0
+        self._stop[i] = sim._stop
+        self._faults[i] = list(sim._faults)
+        self._next[i] = self._faults[i][0].time if self._faults[i] else np.inf
         self.buffer[i] = 0.0
         self.saturated[i] = self.over[i] = 0
         self.sat_flag[i] = False
@@ -237,7 +283,7 @@ class BatchSimulation:
         values then mean nothing): reset it."""
         n, c, ar = self.n, self._c, np.arange(self.n)
         idx = np.minimum(self.k - self.k0, self._ref.shape[1] - 1)
-        lim = self.torque_limit
+        lim = self.axis_limits   # (N, 2): halved on an axis whose failed lane is isolated
         u = np.array(u, dtype=float)
         self.demand = u
         over = (u > lim) | (u < -lim)
@@ -321,33 +367,43 @@ class BatchSimulation:
             getattr(self, name)[i] = math.nan
 
     def _actuators(self, applied: np.ndarray) -> None:
-        """The PMSM step of :class:`~.actuator.PMSM` on (N, 4) arrays; an axis under zero
-        demand whose two actuators are idle is not stepped (as the plant does)."""
+        """The PMSM step of :class:`~.actuator.PMSM` on (N, 4) arrays (derating, remanence,
+        lane faults, two-node heat); an axis under zero demand whose two actuators are idle is
+        not stepped (as the plant does)."""
         c = self._c
-        demand = 0.5 * applied[:, _AXIS_OF]
+        demand = self.shares * applied[:, _AXIS_OF]
         theta = self.angles[:, _AXIS_OF]
         omega = self.rates[:, _AXIS_OF]
         idle_axis = self.idle[:, 0::2] & self.idle[:, 1::2]
         step = ((applied != 0.0) | ~idle_axis)[:, _AXIS_OF]
-        temp, i0, i_max = self.temperature, self.i_q, c["i_max"]
+        temp, mag, i0, i_max = self.temperature, self.magnet_temperature, self.i_q, c["i_max"]
+        amb = c["_ambient"]
         if self._compensate:
             kt = self._map.lookup_array(theta, np.broadcast_to(i_max, theta.shape)) / i_max
         else:
             kt = c["kt"]
+        if self._derating:   # Drive.current_limit on arrays
+            d = self._drive
+            x = (d.derating_end - temp) / (d.derating_end - d.derating_start)
+            i_max = np.where(temp <= d.derating_start, i_max,
+                             np.where(x > 0.0, i_max * x, 0.0))
         i_ref = demand / kt
         hi, lo = i_ref > i_max, i_ref < -i_max
         self.current_limited = self.current_limited + (step & (hi | lo))
         i_ref = np.where(hi, i_max, np.where(lo, -i_max, i_ref))
         res = c["r20"] * (1 + c["alpha_cu"] * (temp - 20.0))
+        factor = self.kt_scale * (1 + c["alpha_br"] * (mag - 20.0))
+        state = self.lane_state
+        drive = (state == 0) | (state == KT_LOSS)   # the drive holds its current
         if self._ideal:
             i1 = i_mean = i_ref
         else:
             i1 = i_ref + (i0 - i_ref) * c["_a"]
             i_mean = i_ref + (i0 - i_ref) * c["_mean"]
-            e = c["ke"] * omega
+            e = c["ke"] * factor * omega
             v_q = res * i_mean + c["_ell_dt"] * (i1 - i0) + e
             v_d = c["pole_pairs"] * omega * c["L"] * i_mean
-            limited = step & (v_q * v_q + v_d * v_d > c["_vmax2"])
+            limited = step & drive & (v_q * v_q + v_d * v_d > c["_vmax2"])
             if limited.any():
                 self.voltage_limited = self.voltage_limited + limited
             for i, j in zip(*np.nonzero(limited)):
@@ -358,15 +414,73 @@ class BatchSimulation:
                         float(v_d[i, j]), float(e[i, j]), float(res[i, j]))
                 except ActuatorUnstable as exc:
                     self._why.setdefault(int(i), f"actuator_instability: {exc}")
-        new_temp = temp + c["_dt_c"] * (1.5 * res * i_mean * i_mean
-                                        - (temp - c["_ambient"]) * c["_cool"])
-        torque = self._map.lookup_array(theta, i_mean)
+        loss = 1.5 * res * i_mean * i_mean
+        torque = self._map.lookup_array(theta, i_mean) * factor
+        if not drive.all():   # lost drives: open (nothing) or shorted (the drag, its heat)
+            short = state == SHORT
+            ke = c["ke"] * factor
+            ell, p = c["L"], c["pole_pairs"]
+            t_sc = short_circuit_torque(ke, res, ell, p, omega)
+            i_sc = ke * np.abs(omega) / np.hypot(res, p * omega * ell)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                i_short = np.where(factor > 0, t_sc / (1.5 * c["ke"] * factor), 0.0)
+            i1 = np.where(drive, i1, np.where(short, i_short, 0.0))
+            i_mean = np.where(drive, i_mean, np.where(short, i_short, 0.0))
+            loss = np.where(drive, loss, np.where(short, 1.5 * res * i_sc * i_sc, 0.0))
+            torque = np.where(drive, torque, np.where(short, t_sc, 0.0))
+        w, s = temp - amb, mag - amb
+        new_temp = amb + c["e11"] * w + c["e12"] * s + c["g1"] * loss
+        new_mag = amb + c["e21"] * w + c["e22"] * s + c["g2"] * loss
         self.i_q = np.where(step, i1, i0)
         self.i_mean = np.where(step, i_mean, self.i_mean)
+        self.i_ref = np.where(step, i_ref, self.i_ref)
         self.temperature = np.where(step, new_temp, temp)
-        self.idle = np.where(step, (i1 == 0.0) & (new_temp == c["_ambient"]) & self._torque_free,
-                             self.idle)
+        self.magnet_temperature = np.where(step, new_mag, mag)
+        self.idle = np.where(step, (i1 == 0.0) & (new_temp == amb) & (new_mag == amb)
+                             & self._torque_free & (state != SHORT), self.idle)
         self.torque = np.where(step, torque, self.torque)
+
+    def _strike(self, i: int, t: float, measured: np.ndarray) -> None:
+        """Stick i's faults due at t_k (s) strike, as :meth:`Simulation._strike
+        <sidestick_env.sim.Simulation._strike>`: a lane's for the period from now, a sensor's
+        from this measurement (rad, per axis) on."""
+        faults = self._faults[i]
+        while faults and faults[0].time <= t + 1e-12:
+            fault = faults.pop(0)
+            if fault.lane:   # PMSM.fail
+                j = ACTUATORS.index(fault.target)
+                for name in ("lane_state", "kt_scale", "i_q", "idle"):   # (handed out: copy)
+                    setattr(self, name, getattr(self, name).copy())
+                self.lane_state[i, j] = LANE_STATE[fault.kind]
+                if fault.kind == "kt_loss":
+                    self.kt_scale[i, j] = 1.0 - fault.fraction
+                else:
+                    self.i_q[i, j] = 0.0
+                self.idle[i, j] = False
+            else:
+                a = AXES.index(fault.axis)
+                self.sensor_state = self.sensor_state.copy()
+                self.sensor_state[i, a] = SENSOR_STATE[fault.kind]
+                self._sensor_value[i, a] = fault.bias if fault.kind == "sensor_bias" \
+                    else measured[i, a]
+        self._next[i] = faults[0].time if faults else np.inf
+
+    def isolate(self, i: int, actuator: str) -> None:
+        """Stick i's lane monitor found ``actuator`` failed (:meth:`Plant.isolate
+        <sidestick_env.plant.Plant.isolate>`: its drive off, its twin takes the axis's
+        demand, the axis limit halves)."""
+        if actuator not in ACTUATORS:
+            raise ValueError(f"actuator = {actuator!r}: allowed {', '.join(ACTUATORS)}")
+        j = ACTUATORS.index(actuator)
+        twin = j ^ 1
+        if self.shares[i, j] == 0.0:
+            return
+        if self.shares[i, twin] == 0.0:
+            raise ValueError(f"cannot isolate {actuator}: its twin {ACTUATORS[twin]} is "
+                             f"isolated already (the axis would have no actuator)")
+        self.shares, self.axis_limits = self.shares.copy(), self.axis_limits.copy()
+        self.shares[i, j], self.shares[i, twin] = 0.0, 1.0
+        self.axis_limits[i, j // 2] = self.torque_limit / 2
 
     def _update(self, stepped: bool) -> None:
         """:attr:`values` after a reset or a step: how each declared signal is computed (as
@@ -374,17 +488,28 @@ class BatchSimulation:
         ar = np.arange(self.n)
         idx = np.minimum(self.k - self.k0, self._ref.shape[1] - 1)
         ref, nz = self._ref[ar, idx], self._noise[ar, idx]
-        temps = self.temperature
-        hot = (temps > self.winding_limit).sum(axis=1)
-        if stepped:   # the periods that end with a winding above its limit, counted
-            self.over = self.over + hot
+        temps, mags = self.temperature, self.magnet_temperature
+        if stepped:   # the periods that end with a winding (magnets) above its limit, counted
+            self.over = self.over + (temps > self.winding_limit).sum(axis=1)
+            self.mag_over = self.mag_over + (mags > self.magnet_limit).sum(axis=1)
         angle, rate = self.angles, self.rates
         hand = self.hand_torque
+        measured = angle + nz[:, 0::2]   # noise: angle, rate per axis
+        t = self.k * self.timing.control_period
+        for i in np.flatnonzero(self._next <= t + 1e-12):
+            self._strike(i, float(t[i]), measured)
+        sensor = self.sensor_state
+        if sensor.any():
+            measured = np.where(sensor == SENSOR_STATE["sensor_bias"],
+                                measured + self._sensor_value,
+                                np.where(sensor == SENSOR_STATE["sensor_frozen"],
+                                         self._sensor_value, measured))
+        stop = self._stop
         v = {
-            "time": self.k * self.timing.control_period,
+            "time": t,
             "angle": angle,
             "rate": rate,
-            "measured_angle": angle + nz[:, 0::2],   # noise: angle, rate per axis
+            "measured_angle": measured,
             "measured_rate": rate + nz[:, 1::2],
             "reference": ref[:, 0::2],
             "reference_rate": ref[:, 1::2],
@@ -407,8 +532,14 @@ class BatchSimulation:
                                  else np.zeros((self.n, 2))),
             "overridden": self._overridden.copy() if self._loop else np.zeros((self.n, 2), bool),
             "over_temperature": self.over,
-            "magnet_over_temperature": self.k * self.magnets_hot,
+            "magnet_over_temperature": self.mag_over,
             "termination": list(self.termination),
+            "magnet_temperature": mags,
+            "current_reference": self.i_ref,
+            "lane_state": self.lane_state,
+            "lane_share": self.shares,
+            "sensor_state": self.sensor_state,
+            "at_stop": (angle >= stop[:, 1::2]) | (angle <= stop[:, 0::2]),
         }
         assert list(v) == [s.name for s in SIMULATED]
         self.values = v

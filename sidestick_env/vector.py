@@ -18,7 +18,7 @@ May import: base, magnetics, plant, scenarios, sim, batch, env, gymnasium.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -26,10 +26,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
+import math
+
 from .base.params import Drive, Timing
+from .base.task import Scales, Task, error_scales
 from .base.units import AXES
 from .batch import BatchSimulation
-from .env import RESET_OPTIONS
+from .env import reset_options
 from .magnetics.torque_map import TorqueMap
 from .scenarios import Scenario, get_scenario
 
@@ -38,7 +41,11 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
     """N ``Sidestick-v0`` sub-envs of one scenario in one batch; see the module docstring.
 
     Arguments: ``num_envs`` (1 to 100000), ``nthread`` (MuJoCo's pool: None for the machine's
-    cores, 0 for this thread) and those of :class:`~.env.SidestickEnv` but rendering.
+    cores, 0 for this thread) and those of :class:`~.env.SidestickEnv` but rendering: the
+    task's reward terms, ``error_scale``, ``terminate_at_stop``, ``observe_pending_torques``,
+    ``normalize`` and ``frame_skip`` as the single env has them (its ``Task``, ``Scales`` and
+    ``error_scales``), and its reset options (applied to every sub-env reset by the call;
+    an autoreset takes none, as gymnasium's).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -48,7 +55,14 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
                  physics_dt: float = Timing.physics_dt, drive: Drive | None = None,
                  torque_map: str | Path | TorqueMap | None = None,
                  ideal_current_loop: bool = False, mjcf: str | Path | None = None,
-                 nthread: int | None = None):
+                 tracking_weight: float = 1.0, effort_weight: float = 0.0,
+                 input_rate_weight: float = 0.0, stop_weight: float = 0.0,
+                 error_scale: float | None = None, terminate_at_stop: bool = False,
+                 observe_pending_torques: bool = False, normalize: bool = False,
+                 frame_skip: int = 1, nthread: int | None = None):
+        self.task = task = Task(tracking_weight, effort_weight, input_rate_weight, stop_weight,
+                                error_scale, terminate_at_stop, observe_pending_torques,
+                                normalize, frame_skip)
         self.batch = BatchSimulation(get_scenario(scenario), num_envs,
                                      Timing(control_period, delay, physics_dt), torque_map,
                                      drive, ideal_current_loop, mjcf, nthread)
@@ -56,8 +70,27 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
         self.axes = self.batch.axes
         self._ax = [AXES.index(a) for a in self.axes]
         n, lim = len(self.axes), self.batch.torque_limit
-        self.single_action_space = gym.spaces.Box(-lim, lim, (n,), np.float64)
-        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (4 * n,), np.float64)
+        sim = self.batch.sims[0]   # the spaces and scales as SidestickEnv._spaces makes them
+        inertia = min(sim.nominal_model(a).J for a in self.axes)
+        self.scales = Scales.of(lim, inertia, n, self.timing.delay_steps
+                                if task.observe_pending_torques else 0)
+        self._div = self.scales.divisors() if task.normalize else None
+        self._gain = lim if task.normalize else 1.0
+        if task.normalize:
+            self.single_action_space = gym.spaces.Box(-1.0, 1.0, (n,), np.float32)
+            low, high = self.scales.bounds(True)
+            self.single_observation_space = gym.spaces.Box(
+                low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        else:
+            self.single_action_space = gym.spaces.Box(-lim, lim, (n,), np.float64)
+            self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (self.scales.size,),
+                                                           np.float64)
+        self._effort, self._rate = task.effort_weight / lim ** 2, task.input_rate_weight / lim ** 2
+        self._plain = not (self._effort or self._rate or task.stop_weight
+                           or task.terminate_at_stop)
+        self._track = np.zeros((self.num_envs, n))   # per sub-env and axis, set at its reset
+        self._u_prev = np.zeros((self.num_envs, 2))
+        self._stopped = [""] * self.num_envs
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
@@ -92,40 +125,126 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
             if s is not None and (isinstance(s, (bool, np.bool_))
                                   or not isinstance(s, (int, np.integer)) or s < 0):
                 raise ValueError(f"seed {s!r}: expected None or an integer >= 0")
-        if options is not None:
-            if not isinstance(options, Mapping):
-                raise TypeError(f"options = {options!r}: expected a dict of reset options")
-            unknown = sorted(map(str, set(options) - set(RESET_OPTIONS)))
-            if unknown:
-                raise ValueError(f"reset options {unknown} are not supported; allowed: "
-                                 f"{', '.join(RESET_OPTIONS) or 'none'}")
+        start = reset_options(options, self.axes, self.scenario)
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i] = seeding.np_random(None if s is None else int(s))[0]
-        self.batch.reset(self._rngs)
+        self.batch.reset(self._rngs, start)
+        self._begin(range(n))
         self._autoreset[:] = False
         self._started = True
-        return self.batch.observation(self._ax), self._info()
+        return self._observation(), self._info()
+
+    def _begin(self, which) -> None:
+        """The task's per-episode constants of the sub-envs just reset (as
+        SidestickEnv._set_scenario_constants and reset)."""
+        for i in which:
+            scenario = self.batch.sims[i].realized
+            e = error_scales(self.task, [scenario.references[a].scale for a in self.axes])
+            self._track[i] = [self.task.tracking_weight / (x * x) for x in e]
+            self._u_prev[i] = 0.0
+            self._stopped[i] = ""
 
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         u = self._check_actions(actions)
-        batch = self.batch
-        batch.step(u)
-        values = batch.values
-        reward = np.zeros(self.num_envs)
-        for i in self._ax:
-            e = values["reference"][:, i] - values["angle"][:, i]
-            reward -= e * e
-        terminated, truncated = batch.terminated.copy(), batch.done.copy()
+        batch, n = self.batch, self.num_envs
+        reward = np.zeros(n)
+        skip = self.task.frame_skip
+        if skip == 1:
+            batch.step(u)
+            reward += self._reward(u)
+            terminated = batch.terminated | self._stopped_mask()
+            truncated = batch.done.copy()
+            obs, info = self._observation(), self._info()
+        else:   # each sub-env stops within the frame where it ends, as the single env does
+            live = np.ones(n, dtype=bool)
+            obs = info = None
+            for _ in range(skip):
+                batch.step(u)
+                reward += np.where(live, self._reward(u, live), 0.0)
+                ended = live & (batch.terminated | self._stopped_mask() | batch.done)
+                o, v = self._observation(), self._info()
+                if obs is None:
+                    obs, info, terminated, truncated = o, v, batch.terminated.copy(), batch.done.copy()
+                    terminated |= self._stopped_mask()
+                else:   # the rows of the sub-envs still running
+                    obs = np.where(live[:, None], o, obs)
+                    terminated = np.where(live, batch.terminated | self._stopped_mask(), terminated)
+                    truncated = np.where(live, batch.done, truncated)
+                    for key, value in v.items():
+                        if key == "termination":
+                            info[key] = [a if l else b for a, b, l in zip(value, info[key], live)]
+                        else:
+                            m = live.reshape((n,) + (1,) * (np.ndim(value) - 1))
+                            info[key] = np.where(m, value, info[key])
+                live &= ~ended
+                if not live.any():
+                    break
         again = np.flatnonzero(self._autoreset)
         if again.size:   # NEXT_STEP: those that ended last step start again instead
             batch.reset({int(i): self._rngs[i] for i in again})
+            self._begin(again)
             reward[again] = 0.0
             terminated[again] = truncated[again] = False
+            o, v = self._observation(), self._info()
+            obs[again] = o[again]
+            for key, value in v.items():
+                if key == "termination":
+                    info[key] = [value[i] if self._autoreset[i] else x
+                                 for i, x in enumerate(info[key])]
+                else:
+                    info[key] = np.array(info[key])
+                    info[key][again] = value[again]
         self._autoreset = terminated | truncated
-        return batch.observation(self._ax), reward, terminated, truncated, self._info()
+        return obs, reward, terminated, truncated, info
+
+    def _stopped_mask(self) -> np.ndarray:
+        return np.array([bool(x) for x in self._stopped])
+
+    def _reward(self, u: np.ndarray, live: np.ndarray | None = None) -> np.ndarray:
+        """Every sub-env's reward of the last period (SidestickEnv._reward on arrays), and the
+        stop's termination; ``live``: the sub-envs whose step is still running."""
+        values = self.batch.values
+        angles, ref = values["angle"], values["reference"]
+        reward = np.zeros(self.num_envs)
+        for j, i in enumerate(self._ax):
+            e = ref[:, i] - angles[:, i]
+            reward -= self._track[:, j] * e * e
+        if self._plain:
+            return reward
+        lim, at_stop, task = self.batch.torque_limit, values["at_stop"], self.task
+        if live is None:
+            live = np.ones(self.num_envs, dtype=bool)
+        for i in self._ax:
+            x = np.where(u[:, i] > lim, lim, np.where(u[:, i] < -lim, -lim, u[:, i]))
+            du = x - self._u_prev[:, i]
+            reward -= self._effort * x * x + self._rate * du * du
+            self._u_prev[:, i] = np.where(live, x, self._u_prev[:, i])
+            reward -= np.where(at_stop[:, i], task.stop_weight, 0.0)
+        if task.terminate_at_stop:
+            stopped = at_stop[:, self._ax].any(axis=1) & live & ~self._stopped_mask()
+            for s in np.flatnonzero(stopped):
+                k = int(self.batch.k[s])
+                deg = ", ".join(f"{AXES[i]} at {math.degrees(angles[s, i]):.2f} deg"
+                                for i in self._ax if at_stop[s, i])
+                self._stopped[s] = f"at_stop: {deg}, t = {k * self.timing.control_period:.6g} s"
+                reward[s] *= 1 + (self.batch.n_steps - k)
+        return reward
+
+    def _observation(self) -> np.ndarray:
+        """(N, obs): as SidestickEnv._observation, per sub-env."""
+        obs = self.batch.observation(self._ax)
+        if self.scales.pending:
+            batch = self.batch
+            d = batch.d
+            order = (batch.k[:, None] + np.arange(d)) % d   # oldest first (the next applied)
+            line = np.take_along_axis(batch.buffer, order[:, :, None], axis=1)   # (N, d, 2)
+            obs = np.concatenate([obs] + [line[:, :, i] for i in self._ax], axis=1)
+        if self._div is None:
+            return obs
+        return (obs / self._div).astype(np.float32)
 
     def _check_actions(self, actions) -> np.ndarray:
         n = len(self.axes)
@@ -143,11 +262,14 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"action of sub-env {i} for {self.axes[j]} = {a[i, j]!r}: torque "
                              f"demands must be finite, within +-{self.torque_limit:.3f} N m")
         u = np.zeros((self.num_envs, 2))
-        u[:, self._ax] = a
+        u[:, self._ax] = a * self._gain
         return u
 
     def _info(self) -> dict[str, Any]:
-        return dict(self.batch.values)
+        info = dict(self.batch.values)
+        if any(self._stopped):
+            info["termination"] = [s or t for s, t in zip(self._stopped, info["termination"])]
+        return info
 
     def close_extras(self, **kwargs: Any) -> None:
         self.batch.close()

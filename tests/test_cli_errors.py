@@ -51,6 +51,10 @@ USER_ERRORS = [
     ["sweep", "--episodes", "0"], ["sweep", "--episodes", "x"], ["sweep", "--batch", "0"],
     ["sweep", "--workers", "0"], ["sweep", "--seed", "-1"], ["sweep", "--controllers", "pid"],
     ["sweep", "--scenario", "moon"], ["sweep", "--out", "{file}"],
+    # faults
+    ["faults", "--out", "{file}"], ["faults", "--rrd", "{dir}"],
+    ["faults", "--rrd", "{missing}/f.rrd"], ["faults", "--episodes", "-1"],
+    ["faults", "--episodes", "x"], ["faults", "--episodes", "1001"],
     # the command itself
     [], ["fly"], ["design"], ["run", "extra"],
 ]
