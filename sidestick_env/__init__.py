@@ -35,6 +35,7 @@ def _register(gymnasium) -> None:
                            order_enforce=False, disable_env_checker=True)
     if "SidestickStep-v0" not in gymnasium.registry:   # the learning task (env.STEP_TASK)
         gymnasium.register(id="SidestickStep-v0", entry_point="sidestick_env.env:step_task",
+                           vector_entry_point="sidestick_env.vector:step_task",
                            max_episode_steps=100, order_enforce=False,
                            disable_env_checker=True)
 

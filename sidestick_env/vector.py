@@ -273,3 +273,21 @@ class SidestickVectorEnv(gym.vector.VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         self.batch.close()
+
+
+def step_task(num_envs: int = 1, max_episode_steps: int | None = None,
+              **kwargs: Any) -> SidestickVectorEnv:
+    """``SidestickStep-v0`` as a vector env (its ``vector_entry_point``):
+    ``SidestickVectorEnv(num_envs, **(STEP_TASK | kwargs))``, refused if its episode is not
+    the registered ``max_episode_steps`` (gymnasium passes it; its TimeLimit is not applied
+    to a vector env, so the episode's own end must be it)."""
+    from .env import STEP_TASK, STEP_TASK_STEPS
+
+    env = SidestickVectorEnv(num_envs, **(STEP_TASK | kwargs))
+    want = STEP_TASK_STEPS if max_episode_steps is None else max_episode_steps
+    steps = -(-env.batch.n_steps // env.task.frame_skip)
+    if steps != want:
+        env.close()
+        raise ValueError(f"SidestickStep-v0 runs {want} steps an episode; these options make "
+                         f"{steps}: use Sidestick-v0 with them")
+    return env

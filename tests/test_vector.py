@@ -1,5 +1,7 @@
 """The native vector env and its batched simulation: each sub-env is the single env."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -12,25 +14,32 @@ from sidestick_env.base.signals import SIMULATED
 N = 3
 
 
-def _law(obs: np.ndarray) -> np.ndarray:
-    """A PD law on every axis of an observation batch (N, 4 n_axes) -> (N, n_axes): a closed
-    loop, so a difference would grow."""
-    axes = obs.shape[1] // 4
+def _law(obs: np.ndarray, axes: int) -> np.ndarray:
+    """A PD law on every axis of an observation batch (N, 4 axes [+ pending]) -> (N, axes): a
+    closed loop, so a difference would grow."""
     return np.stack([3.0 * (obs[:, 4 * i + 2] - obs[:, 4 * i]) - 0.2 * obs[:, 4 * i + 1]
                      for i in range(axes)], axis=1)
 
 
-def _compare(name: str, steps: int, seed: int = 5) -> None:
+def _compare(name: str, steps: int, seed: int = 5, options: dict | None = None,
+             **kwargs) -> list[dict]:
+    """N sub-envs against N single envs (``kwargs``: the env's), reset with ``options`` first,
+    then autoreset without; returns the single envs' infos (what the run went through)."""
     vec = gym.make_vec("sidestick_env:Sidestick-v0", num_envs=N,
-                       vectorization_mode="vector_entry_point", scenario=name)
-    singles = [SidestickEnv(name) for _ in range(N)]
-    obs, info = vec.reset(seed=seed)
-    sobs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
+                       vectorization_mode="vector_entry_point", scenario=name, **kwargs)
+    singles = [SidestickEnv(name, **kwargs) for _ in range(N)]
+    axes = len(singles[0].axes)
+    law = lambda obs: _law(obs, axes).astype(singles[0].action_space.dtype)  # noqa: E731
+    obs, info = vec.reset(seed=seed, options=options)
+    sobs = [env.reset(seed=seed + i, options=options)[0] for i, env in enumerate(singles)]
+    assert obs.dtype == sobs[0].dtype and vec.single_observation_space == \
+        singles[0].observation_space and vec.single_action_space == singles[0].action_space
     names = [s.name for s in SIMULATED if s.name != "termination"]
     got, want = [], []   # per step: observations, rewards, ends and every signal, flat
     ended = [False] * N
+    seen = []
     for k in range(steps):
-        act = _law(obs)
+        act = law(obs)
         row = [obs.ravel()]
         obs, reward, term, trunc, info = vec.step(act)
         expect = [np.concatenate(sobs)]
@@ -39,10 +48,12 @@ def _compare(name: str, steps: int, seed: int = 5) -> None:
                 sobs[i], sinfo = env.reset()
                 r, t, tr, ended[i] = 0.0, False, False, False
             else:
-                sobs[i], r, t, tr, sinfo = env.step(_law(sobs[i][None])[0])
+                sobs[i], r, t, tr, sinfo = env.step(law(sobs[i][None])[0])
                 ended[i] = t or tr
+            seen.append(sinfo)
             expect.append([r, t, tr, sinfo["termination"] == ""])
             row.append([reward[i], term[i], trunc[i], info["termination"][i] == ""])
+            assert info["termination"][i][:8] == sinfo["termination"][:8]
             expect += [np.ravel(np.asarray(sinfo[n], float)) for n in names]
             row += [np.ravel(np.asarray(info[n][i], float)) for n in names]
         got.append(np.concatenate([np.ravel(np.asarray(x, float)) for x in row]))
@@ -50,6 +61,7 @@ def _compare(name: str, steps: int, seed: int = 5) -> None:
     assert np.ptp(np.array(want)[:, :obs.size]) > 0   # the sticks moved
     np.testing.assert_allclose(np.array(got), np.array(want), rtol=0, atol=1e-9, err_msg=name)
     vec.close()
+    return seen
 
 
 @pytest.mark.parametrize("name", list(SCENARIOS))
@@ -68,6 +80,62 @@ def test_each_sub_env_follows_the_single_env_with_its_seed(name, monkeypatch):
     short = dataclasses.replace(scenario, duration=round(duration, 3))
     monkeypatch.setitem(SCENARIOS, name, short)
     _compare(name, int(round(short.duration * 1e3)) + 40)
+
+
+def test_every_fault_kind_and_the_derating_follow_the_single_env(monkeypatch):
+    """A short circuit, a Kt loss, a biased and a frozen sensor (the registered scenarios
+    have open circuits only), on both axes, with a derating that acts from 20 degC and a hot
+    ambient (the magnets' remanence falls): every signal as the single env's."""
+    import dataclasses
+
+    from sidestick_env.base.faults import Fault
+    from sidestick_env.base.params import Drive
+
+    base = SCENARIOS["two_axis"]
+    faults = (Fault("short_circuit", "pitch_b", 0.05), Fault("kt_loss", "roll_a", 0.02,
+                                                             fraction=0.4),
+              Fault("sensor_bias", "pitch", 0.1, bias=0.01), Fault("sensor_frozen", "roll", 0.15))
+    monkeypatch.setitem(SCENARIOS, "faulted", dataclasses.replace(
+        base, name="faulted", duration=0.25, faults=faults))
+    drive = Drive(ambient_temperature=60.0, derating=True, derating_start=20.0,
+                  derating_end=62.0)   # (a small fraction of rated current left)
+    seen = _compare("faulted", 290, drive=drive)
+    last = max(seen, key=lambda x: x["time"])   # the end of an episode
+    assert list(last["lane_state"]) == [0, 2, 3, 0] and list(last["sensor_state"]) == [1, 2]
+    assert max(abs(x["actuator_torque"][1]) for x in seen) > 0   # the short's drag
+    assert max(x["current_limited"] for x in seen) > 0           # derated
+
+
+def test_the_task_options_follow_the_single_env(monkeypatch):
+    """Reward terms, the error scale, normalised spaces, the pending torques observed, a frame
+    skip of 3 and the stop's termination: the first episodes start near the stop and moving
+    towards it (reset options), so they end there; the autoreset ones start at the centre."""
+    import dataclasses
+
+    monkeypatch.setitem(SCENARIOS, "nominal_step", dataclasses.replace(
+        SCENARIOS["nominal_step"], duration=0.2))
+    seen = _compare("nominal_step", 90, options={"angle": 0.305, "rate": 1.5},
+                    effort_weight=0.3, input_rate_weight=0.2, stop_weight=2.0, error_scale=0.1,
+                    terminate_at_stop=True, normalize=True, observe_pending_torques=True,
+                    frame_skip=3)
+    assert sum(x["termination"].startswith("at_stop") for x in seen) >= N
+
+
+def test_a_reset_option_scenario_and_the_stop_weight_follow_the_single_env(monkeypatch):
+    for name in ("nominal_step", "disturbed"):
+        monkeypatch.setitem(SCENARIOS, name, dataclasses.replace(SCENARIOS[name], duration=0.1))
+    seen = _compare("nominal_step", 130, options={"scenario": "disturbed", "angle": -0.31,
+                                                     "rate": -1.0},
+                    stop_weight=1.5, input_rate_weight=0.1)
+    assert any(x["at_stop"][0] for x in seen)
+
+
+def test_a_reset_option_scenario_with_a_pilot_is_refused_by_a_batch_without():
+    vec = SidestickVectorEnv(2, "nominal_step", nthread=0)
+    pilot = dataclasses.replace(SCENARIOS["force_pulse"], name="pulse_1s", duration=1.0)
+    with pytest.raises(ValueError, match="without a pilot"):
+        vec.reset(seed=0, options={"scenario": pilot})
+    vec.close()
 
 
 def test_random_sub_envs_draw_their_own_plants():
@@ -122,4 +190,35 @@ def test_a_diverging_sub_env_terminates_as_the_single_env_then_starts_again():
     assert sinfo["termination"].startswith("actuator_instability")
     obs, reward, term, trunc, info = vec.step(np.zeros((2, 1)))   # NEXT_STEP: started again
     assert np.isfinite(obs).all() and not term.any() and info["termination"] == ["", ""]
+    vec.close()
+
+
+def test_the_learning_task_vectorised_follows_its_single_env():
+    """``SidestickStep-v0`` through make_vec: its spaces, and two sub-envs equal to two
+    ``gymnasium.make`` copies (TimeLimit included) across the autoreset."""
+    vec = gym.make_vec("sidestick_env:SidestickStep-v0", num_envs=2,
+                       vectorization_mode="vector_entry_point", nthread=0)
+    singles = [gym.make("sidestick_env:SidestickStep-v0") for _ in range(2)]
+    assert vec.single_observation_space == singles[0].observation_space
+    obs, _ = vec.reset(seed=3)
+    sobs = [env.reset(seed=3 + i)[0] for i, env in enumerate(singles)]
+    ended, truncations = [False, False], 0
+    for k in range(104):
+        act = np.clip(_law(obs, 1), -1, 1).astype(np.float32)
+        obs, reward, term, trunc, _ = vec.step(act)
+        truncations += int(trunc.sum())
+        for i, env in enumerate(singles):
+            if ended[i]:
+                sobs[i], _ = env.reset()
+                r, t, tr, ended[i] = 0.0, False, False, False
+            else:
+                sobs[i], r, t, tr, _ = env.step(act[i])
+                ended[i] = t or tr
+            np.testing.assert_allclose(obs[i], sobs[i], rtol=0, atol=1e-6)   # (float32)
+            assert reward[i] == pytest.approx(r, rel=1e-9, abs=1e-12)
+            assert (term[i], trunc[i]) == (t, tr)
+    assert truncations == 2   # each episode ran its 100 steps, then started again
+    with pytest.raises(ValueError, match="SidestickStep-v0 runs 100 steps"):
+        gym.make_vec("sidestick_env:SidestickStep-v0", num_envs=2,
+                     vectorization_mode="vector_entry_point", frame_skip=5)
     vec.close()
