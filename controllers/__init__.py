@@ -16,7 +16,10 @@ from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
 from .lqr import LQR
-from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
+from .predictors import (PREDICTORS, ExactPredictor, FilteredSmithPredictor,
+                         PoleCancellingPredictor, SmithPredictor)
+
+LOAD_BOUND = 1.0   # N m: the stated load bound of the *_load/_bound variants (the maps' top)
 
 # name -> (class, constructor options, one-line description)
 REGISTRY: dict[str, tuple[Callable[..., Any], dict[str, Any], str]] = {
@@ -32,6 +35,21 @@ REGISTRY: dict[str, tuple[Callable[..., Any], dict[str, Any], str]] = {
                     "adaptive optimal SMC, exact state predictor, rho estimated online"),
     "aosmc_oracle": (AdaptiveOptimalSMC, {"rho_source": "oracle"},
                      "adaptive optimal SMC, filtered Smith predictor, rho from the true J"),
+    # best shots (issue 9): the pole-cancelling predictor, the 2000 rule, the load bound
+    "lqr_pc": (LQR, {"predictor": "pole_cancelling"},
+               "LQR, pole-cancelling predictor (no integral action)"),
+    "camacho_2000": (CamachoSMC, {"rule": "cs2000"},
+                     "Camacho SMC, integrating variant, Camacho & Smith 2000 rule (Smith predictor)"),
+    "camacho_load": (CamachoSMC, {"rule": "cs2000", "predictor": "pole_cancelling",
+                                  "load_bound": LOAD_BOUND},
+                     "Camacho SMC, 2000 rule, K_D sized from a 1 N m load bound, "
+                     "pole-cancelling predictor"),
+    "aosmc_pc": (AdaptiveOptimalSMC, {"predictor": "pole_cancelling"},
+                 "adaptive optimal SMC, pole-cancelling predictor, rho estimated online"),
+    "aosmc_bound": (AdaptiveOptimalSMC, {"predictor": "pole_cancelling",
+                                         "load_bound": LOAD_BOUND, "delta_rule": "reaching"},
+                    "adaptive optimal SMC, pole-cancelling predictor, switching gain from rho "
+                    "and a 1 N m load bound (eq. 30), boundary layer at eq. 35's edge"),
     "feel": (ForceFeel, {}, "the force-feel law through the t_d path (no local loop)"),
     "none": (NoTorque, {}, "no torque: the local loop and the pilot alone"),
 }
@@ -50,4 +68,4 @@ def make(name: str, **options: Any):
 
 __all__ = ["LQR", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
-           "FilteredSmithPredictor"]
+           "FilteredSmithPredictor", "PoleCancellingPredictor", "LOAD_BOUND"]

@@ -17,6 +17,17 @@ A_c = G - H K, on the error of the predicted state, x~(k) = x_hat(k+d) - x_ref(k
   (``rho_source="estimate"``, the default: a real controller does not know J), or a fixed
   ``rho`` (``rho_source="fixed"``). With rho = 0 the law is the LQR law: no integral action,
   so a load is rejected only as far as rho > 0;
+* the switching amplitude in torque is ``rho T_rho / (K H)``: the (K H)^{-1} factor (about 7
+  per N m with the default weights, :attr:`switching_amplification`) makes it far larger than
+  the printed rho; rho = 0.25 already switches about 1.8 N m;
+* eq. 30 bounds the disturbance too (|perturbation / B| <= rho): sliding needs a switching
+  amplitude above the bound of the matched uncertainty, load torques included. An inertia
+  mismatch alone gives no authority over a load when J = J_nom. ``load_bound = W`` (N m, a
+  stated bound on the load) adds ``K H W`` to the switching gain, so the switching torque
+  amplitude is ``rho T_rho / (K H) + W``: the load is then rejected whatever J is
+  (``aosmc_bound``). Its boundary layer ``delta`` is chosen equal to the whole switching
+  gain ``rho T_rho + K H W``: the smallest that keeps eq. 35 (|K H u_sw| <= |sigma|) for
+  every sigma, so the discrete loop does not chatter;
 * reaching condition (eq. 35): ``|K H u_sw| <= |sigma|``, checked every step (telemetry
   ``reaching_ok``) and counted;
 * anti-windup (ours): beyond ``|sigma| = SIGMA_MAX x`` the axis torque limit (about 19 N m)
@@ -130,8 +141,15 @@ class AdaptiveOptimalSMC(LQR):
                  predictor: str = "filtered_smith", rho_source: str = "estimate",
                  delta: float = 1.0, rho_scale: float = 1.0, rho_max: float = 1.0,
                  true_inertia: float | None = None, rho: float = 0.0,
-                 literal_gain: bool = False):
+                 literal_gain: bool = False, load_bound: float = 0.0,
+                 delta_rule: str = "fixed"):
         super().__init__(q, r, predictor, literal_gain)
+        if not (isinstance(load_bound, (int, float)) and 0 <= load_bound < 1e3):
+            raise ValueError(f"load_bound = {load_bound!r} N m must be within [0, 1000)")
+        if delta_rule not in ("fixed", "reaching"):
+            raise ValueError(f"delta_rule = {delta_rule!r}: allowed 'fixed' (delta as given) or "
+                             f"'reaching' (delta = the switching gain, eq. 35)")
+        self.load_bound, self.delta_rule = float(load_bound), delta_rule
         if rho_source not in ("estimate", "oracle", "fixed"):
             raise ValueError(f"rho_source = {rho_source!r}: allowed 'estimate', 'oracle' "
                              f"or 'fixed' (with rho=)")
@@ -151,7 +169,7 @@ class AdaptiveOptimalSMC(LQR):
         bias (p1, p2) and m = K (A_c - I). With rho = 0 the law is the LQR law."""
         rho = {"fixed": self.rho_fixed, "oracle": self._rho_of(self.true_inertia or model.J)
                }.get(self.rho_source)
-        if rho == 0.0:
+        if rho == 0.0 and self.load_bound == 0.0:
             return super().steady_offset(model, w)
         dm = model.discrete()
         K = self.gain(model)
@@ -164,7 +182,13 @@ class AdaptiveOptimalSMC(LQR):
                                    "delta": self.delta,
                                    "rho_scale": self.rho_scale, "rho_max": self.rho_max,
                                    "true_inertia": self.true_inertia,
+                                   "load_bound": self.load_bound, "delta_rule": self.delta_rule,
                                    "sigma_max_per_torque_limit": SIGMA_MAX}
+
+    @property
+    def switching_amplification(self) -> float:
+        """(K H)^{-1}, N m of switching torque per unit of rho T_rho (after reset)."""
+        return 1.0 / self._kh
 
     def observe_truth(self, true_model: PlantModel) -> None:
         """The oracle hook: told the true plant (used only with ``rho_source="oracle"``)."""
@@ -209,8 +233,9 @@ class AdaptiveOptimalSMC(LQR):
             J = self._estimator.J
             self._rho = self._rho_of(J)
         u_eq = -kx
-        gain = self._rho * self.rho_scale
-        u_sw = -gain * sigma / (abs(sigma) + self.delta) / self._kh
+        gain = self._rho * self.rho_scale + self._kh * self.load_bound
+        delta = gain if self.delta_rule == "reaching" and gain > 0 else self.delta
+        u_sw = -gain * sigma / (abs(sigma) + delta) / self._kh
         reaching_ok = abs(self._kh * u_sw) <= abs(sigma) + 1e-12
         if not reaching_ok:
             self.reaching_violations += 1

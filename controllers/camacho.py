@@ -6,14 +6,24 @@ Camacho & Smith (2000): surface ``S = sign(K) [-dX/dt + lam1 e + lam0 int e dt]`
 ``lam1 = (t0 + tau) / (t0 tau)``, ``lam0 = lam1^2 / 4`` (the bound, critical damping of the
 surface), ``K_D = (0.51 / |K|) (tau / t0)^0.76``, ``delta = 0.68 + 0.12 |K| K_D lam1``.
 
-* ``variant="integrating"`` (default): the position plant ``K / (s (tau s + 1))`` is integrating,
-  for which the Camacho family's integrating variant (Camacho & De la Cruz 2004) puts the same
-  surface on the Smith-predicted output X_p and uses ``lam1 = 1 / tau``, ``lam0 = lam1^2 / 4``;
-  its continuous part becomes ``U_C = (tau / K) lam0 e_p = J lam0 e_p``. K_D and delta follow the
-  2000 rules above with the same K, tau, t0 (and this lam1). The predictor (``smith`` by default)
-  gives X_p and its rate.
+* ``variant="integrating"`` (default): the position plant ``K / (s (tau s + 1))`` is integrating.
+  The Camacho family's integrating variant puts the same surface on the Smith-predicted output
+  X_p (the predictor, ``smith`` by default, gives X_p and its rate); its continuous part
+  becomes ``U_C = (tau / K) lam0 e_p = J lam0 e_p``. Two rules for lam1:
+  ``rule="notes"`` (default): ``lam1 = 1 / tau``, ``lam0 = lam1^2 / 4``: derived in this
+  project's design notes for the integrating plant, not a published rule (it was once
+  credited to Camacho & De la Cruz 2004 in error); ``rule="cs2000"``: Camacho & Smith's
+  (2000) own ``lam1 = (t0 + tau) / (t0 tau)``, ``lam0 = lam1^2 / 4``: a faster loop with less
+  overshoot. K_D and delta follow the 2000 rules above with the same K, tau, t0 and lam1.
 * ``variant="fopdt"``: the 2000 law literally, X the measured angle and dX/dt its rate, the
   FOPDT figures of the velocity loop; it ignores that position integrates (kept to show it).
+* ``load_bound = W`` (N m, default 0: the published K_D): with every published rule K_D scales
+  with 1 / |K| = B (about 0.09 N m here), too small to hold a load torque; sliding-mode theory
+  asks the switching gain to exceed the bound of the matched uncertainty, so
+  ``K_D = 1.5 W`` (a 50 % margin; ``delta`` still by the 2000 rule with this K_D). The
+  switching part then holds any load below W: ``camacho_load``.
+* ``delta`` (rad/s): the boundary layer, by the 2000 rule unless given (the rule's figure,
+  86 rad/s with K_D = 1.5 N m, leaves the switching term far from saturated).
 """
 
 from __future__ import annotations
@@ -29,6 +39,8 @@ from sidestick_env.base.signals import Signal
 from .lqr import PREDICTED
 from .predictors import PREDICTORS, make_predictor
 
+LOAD_MARGIN = 1.5   # K_D = LOAD_MARGIN x the stated load bound (load_bound > 0)
+
 
 class CamachoSMC(Policy):
     """Camacho's SMC; see the module docstring for the law and its tuning rules."""
@@ -43,9 +55,18 @@ class CamachoSMC(Policy):
                group="torque", role="light", line=1.0),
     )
 
-    def __init__(self, variant: str = "integrating", predictor: str = "smith"):
+    def __init__(self, variant: str = "integrating", predictor: str = "smith",
+                 rule: str = "notes", load_bound: float = 0.0, delta: float | None = None):
         if variant not in ("integrating", "fopdt"):
             raise ValueError(f"variant = {variant!r}: allowed 'integrating' or 'fopdt'")
+        if rule not in ("notes", "cs2000"):
+            raise ValueError(f"rule = {rule!r}: allowed 'notes' (lam1 = 1/tau) or 'cs2000' "
+                             f"(lam1 = (t0 + tau)/(t0 tau))")
+        if not (isinstance(load_bound, (int, float)) and 0 <= load_bound < 1e3):
+            raise ValueError(f"load_bound = {load_bound!r} N m must be within [0, 1000)")
+        if delta is not None and not (isinstance(delta, (int, float)) and 0 < delta < 1e6):
+            raise ValueError(f"delta = {delta!r} rad/s must be > 0 (or None: the 2000 rule)")
+        self.rule, self.load_bound, self.delta = rule, float(load_bound), delta
         if predictor not in PREDICTORS:
             raise ValueError(f"predictor = {predictor!r}; available: {', '.join(PREDICTORS)}")
         self.variant, self.predictor_name = variant, predictor
@@ -54,23 +75,32 @@ class CamachoSMC(Policy):
         self._tel: dict[str, float] = {}
 
     def params(self) -> dict:
-        return {"variant": self.variant, "predictor": self.predictor_name, **self.gains}
+        return {"variant": self.variant, "predictor": self.predictor_name, "rule": self.rule,
+                "load_bound": self.load_bound, "delta_given": self.delta, **self.gains}
 
     @staticmethod
-    def tuning(model: PlantModel, variant: str = "integrating") -> dict[str, float]:
-        """K, tau, t0 of the velocity loop and the rule-tuned lam1, lam0, K_D, delta."""
+    def tuning(model: PlantModel, variant: str = "integrating", rule: str = "notes",
+               load_bound: float = 0.0) -> dict[str, float]:
+        """K, tau, t0 of the velocity loop and the rule-tuned lam1, lam0, K_D, delta (K_D from
+        the load bound instead when one is given)."""
         if model.B <= 0 or model.delay <= 0:
             raise ValueError("Camacho's rules need B > 0 and t_d > 0 (FOPDT with dead time)")
         K, tau, t0 = 1.0 / model.B, model.J / model.B, model.delay
-        lam1 = 1.0 / tau if variant == "integrating" else (t0 + tau) / (t0 * tau)
+        notes = variant == "integrating" and rule == "notes"
+        lam1 = 1.0 / tau if notes else (t0 + tau) / (t0 * tau)
         lam0 = lam1 ** 2 / 4
         kd = 0.51 / abs(K) * (tau / t0) ** 0.76
+        if load_bound > 0:
+            kd = LOAD_MARGIN * load_bound
         delta = 0.68 + 0.12 * abs(K) * kd * lam1
         return {"K": K, "tau": tau, "t0": t0, "lambda1": lam1, "lambda0": lam0, "K_D": kd,
                 "delta": delta}
 
     def reset(self, model: PlantModel) -> None:
-        self.gains = g = self.tuning(check_model(model, "CamachoSMC"), self.variant)
+        self.gains = g = self.tuning(check_model(model, "CamachoSMC"), self.variant, self.rule,
+                                     self.load_bound)
+        if self.delta is not None:
+            g["delta"] = float(self.delta)
         self.limit = model.torque_limit
         self.dt = model.dt
         self.J = model.J

@@ -9,7 +9,11 @@ inputs already sent (DESIGN §5). All run on Python floats, O(1) per step.
   ``F(s) = (1 + beta s) / (1 + T_f s)^2``, ``beta = 2 T_f + t_d`` (Normey-Rico and Camacho; plus
   T_s / 2 for the zero-order hold of its discretisation), so
   that a constant load torque on the integrating plant leaves no steady offset; the rate is
-  corrected by the filtered derivative of the same error.
+  corrected by the filtered derivative of the same error. It cancels the integrator's pole
+  only: the load response keeps the mechanical mode e^{-t B / J_nom} (J/B ~ 0.27 s).
+* ``pole_cancelling``: the Smith predictor whose correction passes through a third-order filter
+  that cancels both poles of the nominal plant (Normey-Rico & Camacho's filtered Smith predictor
+  for integrating plants); see :class:`PoleCancellingPredictor`.
 """
 
 from __future__ import annotations
@@ -153,7 +157,116 @@ class FilteredSmithPredictor(SmithPredictor):
         self.f = [a[0] * f0 + a[1] * f1 + b[0] * e, a[2] * f0 + a[3] * f1 + b[1] * e]
 
 
-PREDICTORS = {p.name: p for p in (ExactPredictor, SmithPredictor, FilteredSmithPredictor)}
+def _pole_cancelling_weights(model: PlantModel, tf: float):
+    """(A_f, b_f, c_angle, c_rate) of the discrete pole-cancelling filter (see the class)."""
+    dm = model.discrete()
+    d, dt = dm.d, dm.dt
+    g01, p = float(dm.G[0, 1]), float(dm.G[1, 1])
+    h0, h1 = float(dm.H[0, 0]), float(dm.H[1, 0])
+    # 1 / (1 + tf s)^3 in phase variables (q, q', q''), exact ZOH
+    a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, -3.0 * tf, -3.0 * tf ** 2]]) / np.array(
+        [[1.0], [1.0], [tf ** 3]])
+    b = np.array([[0.0], [0.0], [1.0 / tf ** 3]])
+    fa, fb = zoh(a, b, dt)
+    eye = np.eye(3)
+
+    def phi(z):      # (z I - A_f)^{-1} b_f and its derivative in z
+        m = np.linalg.inv(z * eye - fa)
+        v = (m @ fb).ravel()
+        return v, -(m @ v)
+
+    # numerators R_i(z) = T_i(z) (z - 1)(z - p) of the load-to-state transfers (up to sign)
+    r = {0: (lambda z: (z - p) * h0 + g01 * h1, lambda z: h0),
+         1: (lambda z: (z - 1.0) * h1, lambda z: h1)}
+    r0, dr0 = r[0]
+    weights = []
+    for i in (0, 1):
+        ri, dri = r[i]
+        rows, rhs = [], []
+        # q(z) = z^d R_i(z) - c.phi(z) R_0(z) must vanish at z = 1 (twice) and at z = p
+        v1, dv1 = phi(1.0)
+        rows.append(v1 * r0(1.0))
+        rhs.append(ri(1.0))
+        rows.append(dv1 * r0(1.0) + v1 * dr0(1.0))
+        rhs.append(d * ri(1.0) + dri(1.0))
+        vp, _ = phi(p)
+        rows.append(vp * r0(p))
+        rhs.append(p ** d * ri(p))
+        weights.append(np.linalg.solve(np.array(rows), np.array(rhs)))
+    return fa, fb, weights[0], weights[1]
+
+
+def continuous_filter(model: PlantModel, tf: float) -> tuple[float, float]:
+    """(b1, b2) of the continuous design F(s) = (1 + b1 s + b2 s^2) / (1 + T_f s)^3, from
+    ``1 - F(s) e^{-t_d s}`` vanishing twice at s = 0 and once at s = -a, a = B / J_nom:
+    ``b1 = 3 T_f + t_d``, ``b2 = ((1 - a T_f)^3 e^{-a t_d} - 1 + a b1) / a^2``."""
+    a, L = model.B / model.J, model.delay
+    b1 = 3 * tf + L
+    b2 = ((1 - a * tf) ** 3 * math.exp(-a * L) - 1 + a * b1) / a ** 2
+    return b1, b2
+
+
+class PoleCancellingPredictor(SmithPredictor):
+    """Smith predictor with a filter that cancels both poles of the nominal plant.
+
+    Continuous design (Normey-Rico & Camacho, filtered Smith predictor for integrating
+    plants): with the Smith correction ``e = y - x1*(t - t_d)`` and the prediction
+    ``x_hat1 = x1* + F(s) e``, a load w gives the prediction error
+    ``x1(t + t_d) - x_hat1(t) = -e^{t_d s} (1 - F(s) e^{-t_d s}) W(s) / (s (J s + B))``.
+    ``F(s) = (1 + b1 s + b2 s^2) / (1 + T_f s)^3`` with ``1 - F e^{-t_d s}`` vanishing twice
+    at s = 0 (no steady error under a constant load: F(0) = 1, F'(0) = t_d, so
+    b1 = 3 T_f + t_d) and once at s = -B/J_nom (no slow mechanical mode: b2, see
+    :func:`continuous_filter`) leaves only the filter's triple pole -1/T_f in the
+    prediction error: the designed transient.
+
+    Discrete implementation (T_s, d = t_d / T_s): the chain 1 / (1 + T_f s)^3 is discretised
+    exactly (ZOH), state f driven by e(k) with one period of lag, and the output weights c
+    (``x_hat1 = x1*(k) + c_1 . f(k)``, ``x_hat2 = x2*(k) + c_2 . f(k)``) are solved from the
+    same three conditions in z: with ``T_i(z)`` the load-to-state transfers of the ZOH model
+    (poles z = 1 and z = p = e^{-B T_s / J_nom}), ``z^d T_i(z) - F_i(z) T_1(z)`` times the
+    step ``z / (z - 1)`` has no pole at z = 1 nor at z = p. So the steady error under a
+    constant load is zero on the nominal model for the angle and the rate, and the prediction
+    error decays with the filter's mode e^{-t / T_f} (times t^2), nothing slower. T_f defaults
+    to t_d / 2.
+    """
+
+    name = "pole_cancelling"
+
+    def __init__(self, model: PlantModel, filter_time: float | None = None):
+        super().__init__(model)
+        tf = model.delay / 2 if filter_time is None else filter_time
+        if not (tf > 0 and math.isfinite(tf)):
+            raise ValueError(f"filter_time = {tf!r} s must be > 0")
+        if model.B <= 0:
+            raise ValueError("the pole-cancelling predictor needs B > 0 (a mechanical pole)")
+        self.filter_time = tf
+        fa, fb, c1, c2 = _pole_cancelling_weights(model, tf)
+        self.fa, self.fb = fa.tolist(), fb.ravel().tolist()
+        self.c1, self.c2 = c1.tolist(), c2.tolist()
+        self.f = [0.0, 0.0, 0.0]
+
+    def bias_at_rest(self, w: float) -> tuple[float, float]:
+        """Zero: the filter's conditions at z = 1 remove both steady biases."""
+        return 0.0, 0.0
+
+    def predict(self, theta: float, omega: float) -> tuple[float, float]:
+        if self.s is None:
+            self._start(theta, omega)
+        self._e = self.correction(theta)
+        f, c1, c2 = self.f, self.c1, self.c2
+        return (self.s[0] + c1[0] * f[0] + c1[1] * f[1] + c1[2] * f[2],
+                self.s[1] + c2[0] * f[0] + c2[1] * f[1] + c2[2] * f[2])
+
+    def push(self, u: float) -> None:
+        super().push(u)
+        f, a, b, e = self.f, self.fa, self.fb, self._e
+        self.f = [a[0][0] * f[0] + a[0][1] * f[1] + a[0][2] * f[2] + b[0] * e,
+                  a[1][0] * f[0] + a[1][1] * f[1] + a[1][2] * f[2] + b[1] * e,
+                  a[2][0] * f[0] + a[2][1] * f[1] + a[2][2] * f[2] + b[2] * e]
+
+
+PREDICTORS = {p.name: p for p in (ExactPredictor, SmithPredictor, FilteredSmithPredictor,
+                                  PoleCancellingPredictor)}
 
 
 def make_predictor(name: str, model: PlantModel):

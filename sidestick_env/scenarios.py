@@ -312,8 +312,8 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in [
              1.0, {"pitch": Step(PAPER_STEP)}, source="paper Fig. 9"),
     Scenario("disturbed",
              "the step with true J and J/B 25 % above nominal and a 0.5 N m load step at "
-             "t = 0.4 s (paper Fig. 11)",
-             1.0, {"pitch": Step(PAPER_STEP)}, {"pitch": LoadStep(DISTURBANCE, 0.4)},
+             "t = 0.4 s (paper Fig. 11), run 2 s past the load so recovery is measured",
+             2.4, {"pitch": Step(PAPER_STEP)}, {"pitch": LoadStep(DISTURBANCE, 0.4)},
              plant=PlantChanges(inertia_scale=1.25), source="paper Fig. 11"),
     Scenario("pilot_inertia", "the step with the pilot's hand on the grip (0.45 kg, rho ~ 1)",
              1.0, {"pitch": Step(PAPER_STEP)}, plant=PlantChanges(hand_mass=0.45),
