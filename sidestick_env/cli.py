@@ -184,11 +184,18 @@ def _report(args: argparse.Namespace, comp, out: Path) -> list[Path]:
         print(f"\n== {s}: {comp.runs[(s, comp.controllers[0])].scenario.description}")
         print(metrics_table(comp.metrics[s]))
     print("\n== The paper's claims (§4) against this simulation")
-    print(table(["claim", "scenario", "paper", "ours", "verdict"],
-                [[c.claim, c.scenario, c.paper, c.ours, c.verdict] for c in found]))
+    print(table(["claim", "scenario", "tuning", "paper", "ours", "verdict"],
+                [[c.claim, c.scenario, c.tuning, c.paper, c.ours, c.verdict] for c in found]))
     for c in found:
         if c.reason:
-            print(f"  - {c.claim} ({c.scenario}): {c.verdict}: {c.reason}")
+            print(f"  - {c.claim} ({c.scenario}, {c.tuning}): {c.verdict}: {c.reason}")
+    if comp.bounds:
+        print("\n== Lower bounds on the RMS error (any controller; DESIGN §6)")
+        print(table(["scenario", "dead-time bound vs step %", "torque-limited vs step %",
+                     "torque-limited vs r(t - t_d) %"],
+                    [[sc, next(iter(comp.metrics[sc].values()))["rms_bound"],
+                      b and b["torque_limited"], b and b["torque_limited_delayed"]]
+                     for sc, b in comp.bounds.items()]))
     if offsets:
         print("\n== Steady offset under a constant load (constant_load scenario, "
               f"w = {next(iter(offsets.values()))['load']:g} N m)")

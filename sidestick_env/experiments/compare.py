@@ -19,12 +19,17 @@ import numpy as np
 import controllers
 
 from ..scenarios import Scenario, get_scenario
-from . import metrics
+from . import bounds, metrics
 from .episode import Trajectory, run_episode
 
 DEFAULT_SCENARIOS = ("nominal_step", "disturbed")
-DEFAULT_CONTROLLERS = ("lqr", "lqr_smith", "camacho", "camacho_fopdt", "aosmc", "aosmc_smith")
-PROPOSED, LQR, CAMACHO = "aosmc", "lqr", "camacho"
+# literal forms, then each method's best reasonable shot (issue 9)
+DEFAULT_CONTROLLERS = ("lqr", "lqr_smith", "camacho", "camacho_fopdt", "aosmc", "aosmc_smith",
+                       "lqr_pc", "camacho_2000", "camacho_load", "aosmc_pc", "aosmc_bound")
+# the claims are checked for each tuning: (proposed, LQR, Camacho)
+TUNINGS = {"literal": ("aosmc", "lqr", "camacho"),
+           "best shot": ("aosmc_bound", "lqr_pc", "camacho_load")}
+PROPOSED, LQR, CAMACHO = TUNINGS["literal"]
 PAPER = {"rms_proposed": 1.2, "rms_camacho": 21.0}  # %, paper Remark 4.1
 AGREE = 1.5            # a paper figure is reproduced if ours is within this factor of it
 SAME = 0.05            # relative difference under which two figures count as the same
@@ -40,6 +45,7 @@ class Comparison:
     runs: dict[tuple[str, str], Trajectory] = field(default_factory=dict)
     metrics: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
     sweep: dict[str, dict[str, float]] | None = None
+    bounds: dict[str, dict[str, float] | None] = field(default_factory=dict)
     elapsed: float = 0.0
     planned: int = 0   # runs planned (named runs and sweep episodes); fewer done if interrupted
 
@@ -88,7 +94,10 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
                 progress(i, total, f"{s} / {c}")
             traj = run_episode(envs[s], controllers.make(c), seed=seed)
             comp.runs[(s, c)] = traj
-            comp.metrics.setdefault(s, {})[c] = metrics.compute(traj)
+            if s not in comp.bounds:
+                comp.bounds[s] = scenario_bounds(envs[s], traj)
+            comp.metrics.setdefault(s, {})[c] = with_bounds(metrics.compute(traj),
+                                                            comp.bounds[s])
         if sweep:
             _sweep(comp, names, sweep, seed, progress)
     except KeyboardInterrupt:
@@ -96,6 +105,27 @@ def run(scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
         raise Interrupted(comp) from None
     comp.elapsed = time.perf_counter() - t0
     return comp
+
+
+def scenario_bounds(env, traj: Trajectory) -> dict[str, float] | None:
+    """The torque-limited bounds of a fixed scenario's run (experiments/bounds.py), on its
+    true plant's linear model (J, B of the episode, the nominal t_d, T_s and torque limit);
+    None for a randomised scenario or a reference other than a step."""
+    if traj.scenario.randomize is not None:
+        return None
+    return bounds.of_scenario(env.unwrapped.true_model(traj.axes[0]), traj.scenario,
+                              traj.axes[0])
+
+
+def with_bounds(m: dict[str, Any], b: dict[str, float] | None) -> dict[str, Any]:
+    """A run's metrics with the torque-limited bounds beside the dead-time one, and how far
+    its RMS is from that bound (ratio)."""
+    if b is None:
+        return m | {"torque_limited_bound": None, "torque_limited_bound_delayed": None,
+                    "rms_over_bound": None}
+    return m | {"torque_limited_bound": b["torque_limited"],
+                "torque_limited_bound_delayed": b["torque_limited_delayed"],
+                "rms_over_bound": m["rms"] / b["torque_limited"]}
 
 
 def _sweep(comp: Comparison, names: Sequence[str], sweep: int, seed: int,
@@ -138,6 +168,7 @@ class Claim:
     ours: str
     verdict: str      # "reproduced", "not reproduced", "not measurable as stated", "not evaluated"
     reason: str
+    tuning: str = "literal"   # "literal" (the forms as printed / first read) or "best shot"
 
 
 def _t(x: float | None) -> float:
@@ -148,109 +179,142 @@ def _s(x: float | None, unit: str = "s") -> str:
     return "never" if x is None else f"{x:.3g} {unit}"
 
 
+def _p(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.3g} %"
+
+
 def claims(comp: Comparison) -> list[Claim]:
-    """The paper's §4 claims, each against our figures, with a one-line verdict."""
+    """The paper's §4 claims, each against our figures, with a one-line verdict and its
+    reason, for each tuning of :data:`TUNINGS` whose controllers ran (literal forms first,
+    then each method's best reasonable shot)."""
+    out: list[Claim] = []
+    for tuning, names in TUNINGS.items():
+        if tuning != "literal" and not all(n in comp.controllers for n in names):
+            continue
+        out += _claims(comp, tuning, *names)
+    return out
+
+
+def _claims(comp: Comparison, tuning: str, P: str, L: str, C: str) -> list[Claim]:
     out: list[Claim] = []
     m = comp.metrics
+    names = f"(proposed = {P}, LQR = {L}, Camacho = {C})"
 
-    def have(scenario: str, *names: str) -> bool:
+    def add(*args) -> None:
+        out.append(Claim(*args, tuning=tuning))
+
+    def have(scenario: str, *who: str) -> bool:
         return scenario in m and all(n in m[scenario] and not m[scenario][n]["terminated"]
-                                     for n in names)
+                                     for n in who)
 
-    def missing(text: str, scenario: str, names: Iterable[str]) -> None:
-        out.append(Claim(text, scenario, "", "", "not evaluated",
-                         f"needs {', '.join(names)} on {scenario}, run to its end"))
+    def missing(text: str, scenario: str, who: Iterable[str]) -> None:
+        add(text, scenario, "", "", "not evaluated",
+            f"needs {', '.join(who)} on {scenario}, run to its end")
 
     s = "nominal_step"
-    if have(s, PROPOSED, LQR, CAMACHO):
-        p, l, c = m[s][PROPOSED], m[s][LQR], m[s][CAMACHO]
+    if have(s, P, L, C):
+        p, l, c = m[s][P], m[s][L], m[s][C]
         ts = {k: _t(v["settling_time"]) for k, v in (("p", p), ("l", l), ("c", c))}
         faster = ts["p"] < (1 - SAME) * min(ts["l"], ts["c"])
         same_as_lqr = abs(ts["p"] - ts["l"]) <= SAME * ts["l"]
-        out.append(Claim(
-            "responds faster than LQR and Camacho", s, "faster (Fig. 9)",
+        add("responds faster than LQR and Camacho", s, "faster (Fig. 9)",
             f"2 % settling: proposed {_s(p['settling_time'])}, LQR {_s(l['settling_time'])}, "
-            f"Camacho {_s(c['settling_time'])}",
+            f"Camacho {_s(c['settling_time'])} {names}",
             "reproduced" if faster else "not reproduced",
-            "on its surface the proposed law is the LQR law, so nominally it is the LQR loop"
-            if same_as_lqr else ("" if faster else "it settles later than one of them")))
+            "on its surface the proposed law is the LQR law (sigma(0) = 0), so on the nominal "
+            "plant it is the LQR loop" if same_as_lqr else
+            ("" if faster else "it settles later than one of them"))
         smoother = p["total_variation"] < (1 - SAME) * min(l["total_variation"],
                                                            c["total_variation"])
-        out.append(Claim(
-            "smoother than the others", s, "smoother (Fig. 9)",
+        add("smoother than the others", s, "smoother (Fig. 9)",
             f"total variation of u: proposed {p['total_variation']:.3g}, LQR "
             f"{l['total_variation']:.3g}, Camacho {c['total_variation']:.3g} N m",
             "reproduced" if smoother else "not reproduced",
-            "" if smoother else "its input varies as much as LQR's or more than Camacho's"))
+            "" if smoother else "its input varies as much as LQR's (the same loop) or more "
+            "than Camacho's, whose rule-tuned torque is small")
         heavy = (c["overshoot"] or 0.0) > HEAVY_OVERSHOOT
         good = _t(c["rise_time"]) <= (1 + AGREE) * _t(l["rise_time"])
-        out.append(Claim(
-            "Camacho: good time response but heavy overshoot", s, "heavy overshoot (Fig. 9)",
+        add("Camacho: good time response but heavy overshoot", s, "heavy overshoot (Fig. 9)",
             f"Camacho overshoot {c['overshoot']:.3g} %, rise time {_s(c['rise_time'])} "
             f"(LQR {_s(l['rise_time'])})",
             "reproduced" if heavy and good else "not reproduced",
-            ("" if heavy and good else
-             "overshoot above 10 % but a slow response: the rule-tuned gains scale with "
-             "1/K = B, tiny here" if heavy else "no heavy overshoot")))
-        rp = reaching_time(comp.runs[(s, PROPOSED)])
-        rc = reaching_time(comp.runs[(s, CAMACHO)])
-        out.append(Claim(
-            "the proposed surface is reached sooner than Camacho's", s, "sooner (Fig. 10)",
+            "" if heavy and good else
+            ("overshoot above 10 % but a slow response: the continuous part J lam0 e and the "
+             "switching gain are small (K_D ~ B by the rules, or the load bound)" if heavy
+             else "no heavy overshoot"))
+        rp, rc = reaching_time(comp.runs[(s, P)]), reaching_time(comp.runs[(s, C)])
+        add("the proposed surface is reached sooner than Camacho's", s, "sooner (Fig. 10)",
             f"|sigma| within 2 % of its peak: proposed {_s(rp)}, Camacho {_s(rc)}",
             "reproduced" if _t(rp) < _t(rc) else "not reproduced",
-            "by construction: sigma(0) = 0, there is no reaching phase" if rp == 0.0 else ""))
+            "by construction: sigma(0) = 0, there is no reaching phase" if rp == 0.0 else "")
     else:
-        missing("nominal claims (Fig. 9, 10)", s, (PROPOSED, LQR, CAMACHO))
+        missing("nominal claims (Fig. 9, 10)", s, (P, L, C))
 
     s = "disturbed"
-    if have(s, PROPOSED, LQR, CAMACHO):
-        p, l, c = m[s][PROPOSED], m[s][LQR], m[s][CAMACHO]
+    if have(s, P, L, C):
+        p, l, c = m[s][P], m[s][L], m[s][C]
         fails = l["recovery_time"] is None
-        out.append(Claim(
-            "LQR cannot handle the uncertainty and fails to reject the disturbance", s,
+        add("LQR cannot handle the uncertainty and fails to reject the disturbance", s,
             "fails (Fig. 11)",
-            f"LQR recovery {_s(l['recovery_time'])}, residual offset "
-            f"{l['residual_offset']:.3g} %",
+            f"LQR recovery {_s(l['recovery_time'])}, error 2 s after the load "
+            f"{_p(l['error_load_2s'])}",
             "reproduced" if fails else "not reproduced",
-            "no integral action: the load leaves an offset" if fails else "it recovers"))
+            "no integral action: the load leaves an offset w / K1 whatever the predictor"
+            if fails else "it recovers")
         slow = _t(c["recovery_time"]) > _t(p["recovery_time"])
         overshoot = (c["overshoot"] or 0.0) > HEAVY_OVERSHOOT
-        out.append(Claim(
-            "Camacho converges after a long time with heavy overshoot", s,
+        converges = c["recovery_time"] is not None
+        add("Camacho converges after a long time with heavy overshoot", s,
             "slow, overshoots (Fig. 11)",
             f"Camacho recovery {_s(c['recovery_time'])}, overshoot {c['overshoot']:.3g} %, "
-            f"residual {c['residual_offset']:.3g} %",
-            "reproduced" if c["recovery_time"] is not None and slow and overshoot
-            else "not reproduced",
-            "" if c["recovery_time"] is not None else
-            "it does not converge within the run: its rule-tuned torque cannot hold the load"))
-        rejects = p["recovery_time"] is not None and abs(p["residual_offset"]) < 100 * metrics.SETTLE_BAND
-        out.append(Claim(
-            "the proposed controller rejects the disturbance", s, "rejects (Fig. 11)",
-            f"proposed recovery {_s(p['recovery_time'])}, peak error "
-            f"{p['disturbance_peak']:.3g} %, residual {p['residual_offset']:.3g} %",
+            f"error 1 / 2 s after the load {_p(c['error_load_1s'])} / "
+            f"{_p(c['error_load_2s'])}",
+            "reproduced" if converges and slow and overshoot else "not reproduced",
+            ("" if slow and overshoot else "it converges, but not slower than the proposed "
+             "controller or without heavy overshoot") if converges else
+            ("it does not converge within 2 s: its switching torque (K_D "
+             f"{comp.runs[(s, C)].meta['policy_params'].get('K_D', float('nan')):.3g} N m) "
+             + ("is below the 0.5 N m load" if
+                comp.runs[(s, C)].meta['policy_params'].get('K_D', 0.0) < 0.5 else
+                "holds the load only slowly through its wide boundary layer (2000 rule)")))
+        rejects = (p["recovery_time"] is not None
+                   and abs(p["residual_offset"]) < 100 * metrics.SETTLE_BAND)
+        add("the proposed controller rejects the disturbance", s, "rejects (Fig. 11)",
+            f"proposed recovery {_s(p['recovery_time'])}, error 0.5 / 1 / 2 s after the load "
+            f"{_p(p['error_load_0.5s'])} / {_p(p['error_load_1s'])} / "
+            f"{_p(p['error_load_2s'])}",
             "reproduced" if rejects else "not reproduced",
-            "" if rejects else "not back within 2 % by the end of the run"))
+            ("back within 2 % inside the run; predictor "
+             f"{comp.runs[(s, P)].meta['policy_params']['predictor']}") if rejects else
+            "not back within 2 % by the end of the run")
     else:
-        missing("disturbed claims (Fig. 11)", s, (PROPOSED, LQR, CAMACHO))
+        missing("disturbed claims (Fig. 11)", s, (P, L, C))
 
     for s in comp.scenarios:
-        for key, name, who in (("rms_proposed", PROPOSED, "proposed"),
-                               ("rms_camacho", CAMACHO, "Camacho")):
+        for key, name, who in (("rms_proposed", P, "proposed"), ("rms_camacho", C, "Camacho")):
             if not have(s, name):
                 continue
             r = m[s][name]
             paper = PAPER[key]
-            below = paper < r["rms_bound"]
+            tl, tld = r.get("torque_limited_bound"), r.get("torque_limited_bound_delayed")
+            below = paper < r["rms_bound"] or (tl is not None and paper < tl)
+            below_delayed = tld is not None and paper < tld
             close = r["rms_delayed"] <= AGREE * paper and r["rms_delayed"] >= paper / AGREE
             verdict = ("not measurable as stated" if below else
                        "reproduced" if abs(r["rms"] / paper - 1) < AGREE - 1 else "not reproduced")
-            reason = (f"{paper:g} % is below the {r['rms_bound']:.3g} % dead-time bound of any "
-                      f"causal controller against the undelayed step; against r(t - t_d) ours "
-                      f"{'agrees' if close else 'does not agree'}" if below else "")
-            out.append(Claim(f"RMS tracking error of the {who} controller", s, f"{paper:g} %",
-                             f"{r['rms']:.3g} % vs step, {r['rms_delayed']:.3g} % vs r(t - t_d)",
-                             verdict, reason))
+            bound_text = (f"the {r['rms_bound']:.3g} % dead-time bound"
+                          + (f" and the {tl:.3g} % torque-limited bound" if tl is not None else ""))
+            reason = (f"{paper:g} % is below {bound_text} of any controller against the "
+                      f"undelayed step; " + (
+                          f"it is below the {tld:.3g} % torque-limited bound against "
+                          f"r(t - t_d) too, so it can only be against a model-filtered "
+                          f"reference" if below_delayed else
+                          f"against r(t - t_d) ours {'agrees' if close else 'does not agree'}")
+                      if below else "")
+            add(f"RMS tracking error of the {who} controller", s, f"{paper:g} %",
+                f"{r['rms']:.3g} % vs step, {r['rms_delayed']:.3g} % vs r(t - t_d)"
+                + (f"; {r['rms_over_bound']:.3g} x the torque-limited bound"
+                   if r.get("rms_over_bound") is not None else ""), verdict, reason)
     return out
 
 
@@ -261,6 +325,8 @@ OFFSET_STUDY = (
     ("lqr (filtered_smith)", "lqr", {"predictor": "filtered_smith"}),
     ("aosmc_smith, rho = 0.25", "aosmc_smith", {"rho_source": "fixed", "rho": 0.25}),
     ("aosmc (filtered_smith), rho = 0.25", "aosmc", {"rho_source": "fixed", "rho": 0.25}),
+    ("lqr (pole_cancelling)", "lqr_pc", {}),
+    ("aosmc (pole_cancelling), rho = 0.25", "aosmc_pc", {"rho_source": "fixed", "rho": 0.25}),
 )
 
 
@@ -271,7 +337,8 @@ def smith_offset(study=OFFSET_STUDY, seed: int = 0) -> dict[str, dict[str, Any]]
 
     The paper's Smith predictor (eq. 19-20) leads the measurement by t_d w / B at rest under a
     load w, which integral action on the predicted error cannot see; the filtered Smith
-    predictor's correction (1 + beta s)/(1 + T_f s)^2, beta = 2 T_f + t_d, removes it.
+    predictor's correction (1 + beta s)/(1 + T_f s)^2, beta = 2 T_f + t_d, removes it, and so
+    does the pole-cancelling predictor's third-order filter.
     """
     scenario = get_scenario("constant_load")
     w = scenario.loads["pitch"].magnitude
@@ -318,6 +385,8 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None,
                   "rms_camacho_percent": PAPER["rms_camacho"]},
         "dead_time_bound_percent": {s: next(iter(comp.metrics[s].values()))["rms_bound"]
                                     for s in comp.metrics},
+        "torque_limited_bound_percent": comp.bounds,
+        "tunings": {k: dict(zip(("proposed", "lqr", "camacho"), v)) for k, v in TUNINGS.items()},
         "assumptions": first.meta["assumptions"],
         "scenarios": {s: traj.scenario.to_dict() for s, traj in of_scenario.items()},
         "controllers": {c: {"description": controllers.REGISTRY[c][2],

@@ -42,6 +42,14 @@ METRICS: dict[str, tuple[str, str]] = {
     "magnet_over_temperature": ("actuator periods above the magnet limit", ""),
     "terminated": ("ended early: the simulation diverged", ""),
 }
+FIXED_TIMES = (0.5, 1.0, 1.5, 2.0)  # s after the step and after the load: errors read there
+for _event in ("step", "load"):
+    for _x in FIXED_TIMES:
+        METRICS[f"error_{_event}_{_x:g}s"] = (f"error {_x:g} s after the {_event}", "%")
+# filled in by the comparison (experiments/bounds.py), printed beside the dead-time bound
+METRICS["torque_limited_bound"] = ("torque-limited bound on RMS vs reference", "%")
+METRICS["torque_limited_bound_delayed"] = ("torque-limited bound on RMS vs r(t - t_d)", "%")
+METRICS["rms_over_bound"] = ("RMS / torque-limited bound", "")
 
 
 def _settle(t: np.ndarray, err: np.ndarray, band: float, start: float = 0.0) -> float | None:
@@ -55,6 +63,18 @@ def _settle(t: np.ndarray, err: np.ndarray, band: float, start: float = 0.0) -> 
     if last == ee.size - 1:
         return None
     return float(tt[last + 1] - start)
+
+
+def _at_fixed_times(t: np.ndarray, err: np.ndarray, event: str, start: float) -> dict:
+    """err at start + each of FIXED_TIMES (the last sample at or before it, so within one
+    period: a 1 s run's last sample, 0.999 s, stands for 1.0 s); None past the run's end."""
+    out = {}
+    period = float(t[1] - t[0]) if t.size > 1 else 0.0
+    for x in FIXED_TIMES:
+        k = int(np.searchsorted(t, start + x + 1e-9)) - 1
+        inside = start + x <= t[-1] + period + 1e-9
+        out[f"error_{event}_{x:g}s"] = float(err[k]) if inside else None
+    return out
 
 
 def compute(traj: Trajectory, axis: str | None = None) -> dict[str, Any]:
@@ -104,11 +124,13 @@ def compute(traj: Trajectory, axis: str | None = None) -> dict[str, Any]:
         if t10.size and t90.size:
             out["rise_time"] = float(t[t90[0]] - t[t10[0]])
         out["settling_time"] = _settle(t, e, SETTLE_BAND * scale)
+        out |= _at_fixed_times(t, pct * e, "step", ref_spec.time)
     load = scenario.loads.get(axis)
     if load is not None and load.magnitude != 0.0:
         after = t >= load.time - 1e-12
         out["disturbance_peak"] = pct * float(np.max(np.abs(e[after])))
         out["recovery_time"] = _settle(t, e, SETTLE_BAND * scale, start=load.time)
+        out |= _at_fixed_times(t, pct * e, "load", load.time)
     tail = t >= t[-1] - 0.1 * (t[-1] - t[0]) - 1e-12
     out["residual_offset"] = pct * float(np.mean(e[tail]))
     out["effort"] = float(np.sum(u ** 2) * dt)
