@@ -180,6 +180,22 @@ def _report(args: argparse.Namespace, comp, out: Path) -> list[Path]:
 
     found = compare.claims(comp)
     offsets = compare.smith_offset() if args.offset else None
+    robustness = None
+    if args.maps:
+        from .experiments import maps
+
+        robustness = maps.run()
+        print(f"\n== Robustness maps ({len(robustness['controllers'])} controllers x "
+              f"{len(robustness['inertia_scale'])} inertias x {len(robustness['loads_N_m'])} "
+              f"loads, {robustness['elapsed_s']:.1f} s): error 1 s after the load, % "
+              f"(worst cell / cells recovered within 2 %)")
+        print(table(["controller", "worst |error 1 s after the load| %", "cells recovered",
+                     "worst max |u| N m"],
+                    [[c, max(abs(v) for row in g["error_1s"] for v in row),
+                      f"{sum(v is not None for row in g['recovery_time'] for v in row)}/"
+                      f"{sum(len(row) for row in g['recovery_time'])}",
+                      max(v for row in g["max_u"] for v in row)]
+                     for c, g in robustness["maps"].items()]))
     for s in comp.scenarios:
         print(f"\n== {s}: {comp.runs[(s, comp.controllers[0])].scenario.description}")
         print(metrics_table(comp.metrics[s]))
@@ -215,7 +231,12 @@ def _report(args: argparse.Namespace, comp, out: Path) -> list[Path]:
     for (s, c), traj in comp.runs.items():
         for note in _notes(traj, f"{s} / {c}"):
             print(f"\nNOTE {note}")
-    written = [compare.save(comp, out, found, offsets)] + plots.write_figures(comp, out)
+    written = [compare.save(comp, out, found, offsets, maps=robustness)] + plots.write_figures(
+        comp, out)
+    if robustness is not None:
+        from .experiments import maps
+
+        written += maps.figures(robustness, out)
     if args.rrd:
         from .experiments.recording import record
 
@@ -383,6 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"also N seeded random episodes per controller (0 to {MAX_SWEEP})")
     cp.add_argument("--no-offset", dest="offset", action="store_false",
                     help="skip the Smith predictor offset study")
+    cp.add_argument("--maps", action="store_true",
+                    help="also the robustness maps: load 0.05-1 N m x inertia 0.8-2x nominal "
+                         "per controller (about a minute)")
     cp.add_argument("--seed", type=SEED, default=0, help="an integer >= 0")
     cp.add_argument("--rrd", default=None, help="also write a rerun recording of every run here")
     cp.set_defaults(func=cmd_compare)

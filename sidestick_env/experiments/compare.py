@@ -364,7 +364,7 @@ def done(comp: Comparison) -> int:
 
 
 def save(comp: Comparison, out, found: list[Claim], offsets: dict | None,
-         name: str = "metrics.json") -> "Path":
+         name: str = "metrics.json", maps: dict | None = None) -> "Path":
     """metrics.json: metrics per scenario and controller, the figures that shaped them, the
     dead-time bounds, the claims and (if run) the sweep and the Smith offset study; of an
     interrupted comparison, those of the runs that finished (``runs_finished`` <
@@ -396,6 +396,7 @@ def save(comp: Comparison, out, found: list[Claim], offsets: dict | None,
         "claims": [dataclasses.asdict(c) for c in found],
         "sweep": comp.sweep,
         "smith_offset": offsets,
+        "robustness_maps": maps,
         "elapsed_s": comp.elapsed,
         "verdict_rules": {"agree_factor": AGREE, "same_relative": SAME,
                           "heavy_overshoot_percent": HEAVY_OVERSHOOT,
