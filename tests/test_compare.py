@@ -15,7 +15,9 @@ def comp():
 
 @pytest.fixture(scope="module")
 def verdicts(comp):
-    return {(c.claim, c.scenario): c.verdict for c in compare.claims(comp)}
+    """(claim, scenario) -> verdict of the literal tuning; (claim, scenario, tuning) -> any."""
+    out = {(c.claim, c.scenario, c.tuning): c.verdict for c in compare.claims(comp)}
+    return out | {k[:2]: v for k, v in out.items() if k[2] == "literal"}
 
 
 def m(comp, scenario, controller):
@@ -66,25 +68,55 @@ def test_disturbed_camacho_cannot_hold_the_load_and_ends_on_the_stop(comp, verdi
         == "not reproduced"
 
 
-def test_disturbed_proposed_recovers_better_than_lqr_but_not_within_the_run(comp, verdicts):
-    p, lqr = m(comp, "disturbed", "aosmc"), m(comp, "disturbed", "lqr")
-    assert abs(p["residual_offset"]) < 0.5 * abs(lqr["residual_offset"])
-    traj = comp.runs[("disturbed", "aosmc")]
-    err = traj["reference"][:, 0] - traj["angle"][:, 0]
-    assert err[-1] < err[-300]  # still closing in
-    assert p["recovery_time"] is None  # not back within 2 % by 1 s
-    assert verdicts[("the proposed controller rejects the disturbance", "disturbed")] \
-        == "not reproduced"
+def test_disturbed_filtered_smith_recovers_slowly_the_pole_cancelling_predictor_fast(comp, verdicts):
+    """The literal aosmc (filtered Smith predictor) keeps the slow mode J/B: still above 2 %
+    1 s after the load, back only after more than 1 s; with the pole-cancelling predictor it
+    is back within 2 % well before the end of the run (acceptance), under 1 s after the load."""
+    slow, lqr = m(comp, "disturbed", "aosmc"), m(comp, "disturbed", "lqr")
+    assert abs(slow["residual_offset"]) < 0.05 * abs(lqr["residual_offset"])
+    assert slow["error_load_1s"] > 2.0 and slow["recovery_time"] > 1.0
+    for name in ("aosmc_pc", "aosmc_bound"):
+        fast = m(comp, "disturbed", name)
+        assert fast["recovery_time"] is not None and fast["recovery_time"] < 1.0, name
+        assert abs(fast["error_load_1s"]) < 0.2 and abs(fast["error_load_2s"]) < 0.01, name
+        assert abs(fast["error_load_0.5s"]) < abs(slow["error_load_0.5s"]) / 5, name
+    assert verdicts[("the proposed controller rejects the disturbance", "disturbed",
+                     "best shot")] == "reproduced"
 
 
-def test_no_controller_beats_the_dead_time_bound_so_the_paper_rms_is_not_measurable(comp, verdicts):
+def test_best_shot_lqr_still_fails_and_camacho_load_holds_but_does_not_converge(comp, verdicts):
+    """lqr_pc: the offset w / K1 of a law without integral action (whatever the predictor);
+    camacho_load: K_D = 1.5 N m can hold the load, but through the 2000 rule's wide boundary
+    layer it is not back within 2 % in 2 s."""
+    lqr = m(comp, "disturbed", "lqr_pc")
+    k1 = comp.runs[("disturbed", "lqr_pc")].meta["policy_params"]["K"][0]
+    assert lqr["recovery_time"] is None
+    assert lqr["error_load_2s"] == pytest.approx(100 * 0.5 / k1 / 0.261, rel=0.05)
+    cam = m(comp, "disturbed", "camacho_load")
+    assert cam["max_torque"] > 0.5 > m(comp, "disturbed", "camacho")["max_torque"]
+    assert cam["recovery_time"] is None
+    assert abs(cam["error_load_2s"]) < 0.5 * abs(m(comp, "disturbed", "camacho")["error_load_2s"])
+    for tuning in ("literal", "best shot"):
+        assert verdicts[("LQR cannot handle the uncertainty and fails to reject the disturbance",
+                         "disturbed", tuning)] == "reproduced"
+
+
+def test_every_run_respects_both_lower_bounds(comp, verdicts):
+    """No controller beats the dead-time bound sqrt(t_d / T) nor the torque-limited bound
+    (nominal plant for nominal_step, the true J for disturbed), against the step or against
+    r(t - t_d); the paper's 1.2 % and 21 % are below them."""
     for scenario, runs in comp.metrics.items():
+        duration = comp.runs[(scenario, "lqr")].scenario.duration
         for name, r in runs.items():
-            assert r["rms"] >= r["rms_bound"] - 1e-9, (scenario, name)
-            assert r["rms_bound"] == pytest.approx(100 * np.sqrt(0.05 / 1.0), rel=0.01)
+            assert r["rms_bound"] == pytest.approx(100 * np.sqrt(0.05 / duration), rel=0.01)
+            assert r["torque_limited_bound"] > r["rms_bound"]
+            assert r["rms"] >= r["torque_limited_bound"], (scenario, name)
+            assert r["rms_delayed"] >= r["torque_limited_bound_delayed"], (scenario, name)
+            assert r["rms_over_bound"] >= 1.0
+    assert comp.metrics["nominal_step"]["lqr"]["torque_limited_bound"] == pytest.approx(26.1, abs=0.2)
     for scenario in comp.scenarios:
-        for who in ("proposed", "Camacho"):
-            assert verdicts[(f"RMS tracking error of the {who} controller", scenario)] \
+        for tuning in ("literal", "best shot"):
+            assert verdicts[("RMS tracking error of the proposed controller", scenario, tuning)] \
                 == "not measurable as stated"
 
 
@@ -95,6 +127,8 @@ def test_smith_predictor_offset_under_constant_load_against_filtered_smith():
     assert smith["offset_measured"] == pytest.approx(smith["offset_theory"], rel=0.02)
     assert smith["offset_measured"] > smith["t_d_w_over_B"]  # t_d w / B and more
     assert abs(filtered["offset_measured"]) < 0.01 * smith["offset_measured"]
+    cancelling = out["aosmc (pole_cancelling), rho = 0.25"]
+    assert abs(cancelling["offset_measured"]) < 0.01 * smith["offset_measured"]
     for row in out.values():  # every theory matches its measurement
         assert row["offset_measured"] == pytest.approx(row["offset_theory"],
                                                        abs=0.002 * abs(smith["offset_theory"]))
@@ -112,11 +146,12 @@ def test_compare_command_writes_what_an_independent_run_computes(comp, tmp_path,
     for scenario, runs in data["metrics"].items():
         for name, written in runs.items():
             assert written == comp.metrics[scenario][name], (scenario, name)
-    verdicts = {(c["claim"], c["scenario"]): c["verdict"] for c in data["claims"]}
-    mine = {(c.claim, c.scenario): c.verdict for c in compare.claims(comp)}
+    verdicts = {(c["claim"], c["scenario"], c["tuning"]): c["verdict"] for c in data["claims"]}
+    mine = {(c.claim, c.scenario, c.tuning): c.verdict for c in compare.claims(comp)}
     assert verdicts == {k: v for k, v in mine.items() if k in verdicts}
     assert data["dead_time_bound_percent"]["nominal_step"] == pytest.approx(
         100 * np.sqrt(0.05 / 1.0), rel=1e-3)
+    assert data["torque_limited_bound_percent"] == comp.bounds
     text = capsys.readouterr().out
     for c in data["claims"]:   # every verdict is printed
         assert c["claim"] in text and c["verdict"] in text

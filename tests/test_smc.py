@@ -116,3 +116,55 @@ def test_telemetry_names_and_bad_options():
         controllers.AdaptiveOptimalSMC(delta=0)
     with pytest.raises(ValueError, match="variant = 'pid'"):
         controllers.CamachoSMC(variant="pid")
+
+
+def test_camacho_rules_2000_and_load_bound(model):  # noqa: F811
+    """The 2000 rule lam1 = (t0 + tau)/(t0 tau); the notes' 1/tau; K_D = 0.51 B (tau/t0)^0.76
+    by the rules, 1.5 W from a load bound W, and delta = 0.68 + 0.12 |K| K_D lam1."""
+    tau, t0 = model.J / model.B, model.delay
+    notes = controllers.CamachoSMC.tuning(model, "integrating", "notes")
+    cs = controllers.CamachoSMC.tuning(model, "integrating", "cs2000")
+    assert notes["lambda1"] == pytest.approx(1 / tau)
+    assert cs["lambda1"] == pytest.approx((t0 + tau) / (t0 * tau))
+    assert cs["K_D"] == pytest.approx(0.51 * model.B * (tau / t0) ** 0.76) and cs["K_D"] < 0.1
+    loaded = controllers.CamachoSMC.tuning(model, "integrating", "cs2000", load_bound=1.0)
+    assert loaded["K_D"] == pytest.approx(1.5)
+    assert loaded["delta"] == pytest.approx(0.68 + 0.12 / model.B * 1.5 * cs["lambda1"])
+    with pytest.raises(ValueError, match="rule = 'x'"):
+        controllers.CamachoSMC(rule="x")
+
+
+def test_aosmc_switching_amplitude_is_rho_over_kh_plus_the_load_bound(make_env):
+    """|u_sw| <= rho / (K H) + W, the (K H)^-1 amplification is large (rho = 0.25 switches
+    more than 1 N m), and with the boundary layer at eq. 35's edge the reaching condition
+    holds at every step."""
+    policy = controllers.make("aosmc_bound")
+    traj = run_episode(make_env("disturbed"), policy, seed=0)
+    amp = policy.switching_amplification
+    assert 0.25 * amp > 1.0
+    limit = np.max(traj["rho"]) * amp + 1.0
+    assert np.max(np.abs(traj["u_switch"])) <= limit + 1e-9
+    assert np.all(traj["reaching_ok"] == 1.0) and policy.reaching_violations == 0
+
+
+def test_eq30_load_bound_gives_authority_over_a_load_when_j_is_nominal(tmp_path):
+    """J = J_nom: the estimated rho is ~0, so aosmc_pc has no switching authority and keeps
+    an offset under a 1 N m load; the load bound (eq. 30) rejects it. A maps cell is the
+    metrics of its own run."""
+    import gymnasium as gym
+
+    from sidestick_env.experiments import maps
+
+    out = maps.run(["aosmc_pc", "aosmc_bound"], loads=[1.0], inertia=[1.0], progress=False)
+    cell = {c: {k: v[0][0] for k, v in out["maps"][c].items()} for c in out["controllers"]}
+    assert cell["aosmc_pc"]["recovery_time"] is None and cell["aosmc_pc"]["error_1s"] > 5.0
+    assert cell["aosmc_bound"]["recovery_time"] is not None
+    assert abs(cell["aosmc_bound"]["error_1s"]) < 2.0
+    env = gym.make("sidestick_env:Sidestick-v0", scenario=maps.cell_scenario(1.0, 1.0))
+    again = metrics.compute(run_episode(env, controllers.make("aosmc_bound"), seed=0))
+    assert cell["aosmc_bound"]["max_u"] == again["max_torque"]
+    assert cell["aosmc_bound"]["total_variation"] == again["total_variation"]
+    with pytest.raises(ValueError, match="loads"):
+        maps.run(["lqr"], loads=[0.0], progress=False)
+    for path in maps.figures(out, tmp_path):
+        assert path.read_bytes()[:4] == b"\x89PNG"

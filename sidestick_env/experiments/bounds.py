@@ -46,12 +46,13 @@ def impulse_response(model: PlantModel, n: int) -> np.ndarray:
 
 @functools.lru_cache(maxsize=64)
 def _solve(model: PlantModel, target: tuple[float, ...], lo: tuple[float, ...] | None,
-           hi: tuple[float, ...] | None) -> tuple[float, float, float]:
-    """(sum of squared errors, max |v|, max |error| over the last 5 % of the horizon)."""
+           hi: tuple[float, ...] | None) -> tuple[float, np.ndarray, float]:
+    """(sum of squared errors, the optimal v over the horizon (read-only), max |error| over
+    the last 5 % of the horizon)."""
     n, d = len(target), model.d
     r = np.array(target)
     if n <= d + 1:
-        return float(r @ r), 0.0, float(np.max(np.abs(r)))
+        return float(r @ r), np.zeros(n), float(np.max(np.abs(r)))
     # rows k <= d see no input (their error is r); inputs j >= n - d - 1 reach no row
     cols = n - d - 1
     m = scipy.linalg.toeplitz(impulse_response(model, n), np.zeros(n))[d + 1:, :cols]
@@ -60,8 +61,9 @@ def _solve(model: PlantModel, target: tuple[float, ...], lo: tuple[float, ...] |
     res = scipy.optimize.lsq_linear(m, r[d + 1:], bounds=bounds, method="bvls", tol=1e-12,
                                     max_iter=10_000)
     err = np.concatenate([-r[:d + 1], m @ res.x - r[d + 1:]])
-    return float(err @ err), float(np.max(np.abs(res.x))), float(
-        np.max(np.abs(err[-max(1, n // 20):])))
+    v = np.concatenate([res.x, np.zeros(n - cols)])   # the inputs that reach no row: 0
+    v.setflags(write=False)
+    return float(err @ err), v, float(np.max(np.abs(err[-max(1, n // 20):])))
 
 
 def torque_limited(model: PlantModel, reference: np.ndarray, load: np.ndarray | None = None,
@@ -90,9 +92,9 @@ def torque_limited(model: PlantModel, reference: np.ndarray, load: np.ndarray | 
             ahead = np.concatenate([w_all, np.full(model.d, w_all[-1])])[model.d:]
             w = ahead[:h]
         lo, hi = tuple((-torque_limit - w).tolist()), tuple((torque_limit - w).tolist())
-    ss, vmax, tail = _solve(model, tuple(r[:h].tolist()), lo, hi)
+    ss, v, tail = _solve(model, tuple(r[:h].tolist()), lo, hi)
     s = scale if scale is not None else float(np.max(np.abs(r))) or 1.0
-    return {"rms": 100.0 / s * math.sqrt(ss / n), "horizon": h, "tail_error": tail}
+    return {"rms": 100.0 / s * math.sqrt(ss / n), "horizon": h, "tail_error": tail, "v": v}
 
 
 def dead_time_only(model: PlantModel, reference: np.ndarray, scale: float | None = None) -> float:
