@@ -15,6 +15,8 @@ PALETTE: dict[str, tuple[int, int, int]] = {
     "camacho": (214, 39, 40), "camacho_fopdt": (255, 152, 150),
     "aosmc": (44, 160, 44), "aosmc_smith": (152, 223, 138),
     "aosmc_exact": (23, 190, 207), "aosmc_oracle": (188, 189, 34),
+    "lqr_pc": (8, 48, 107), "camacho_2000": (255, 127, 14), "camacho_load": (140, 45, 4),
+    "aosmc_pc": (0, 90, 50), "aosmc_bound": (148, 103, 189),
 }
 
 

@@ -325,7 +325,6 @@ OFFSET_STUDY = (
     ("lqr (filtered_smith)", "lqr", {"predictor": "filtered_smith"}),
     ("aosmc_smith, rho = 0.25", "aosmc_smith", {"rho_source": "fixed", "rho": 0.25}),
     ("aosmc (filtered_smith), rho = 0.25", "aosmc", {"rho_source": "fixed", "rho": 0.25}),
-    ("lqr (pole_cancelling)", "lqr_pc", {}),
     ("aosmc (pole_cancelling), rho = 0.25", "aosmc_pc", {"rho_source": "fixed", "rho": 0.25}),
 )
 

@@ -16,16 +16,18 @@ from ..base.units import DEG  # noqa: E402
 from .colors import hex_color  # noqa: E402
 
 
-def _position(ax, comp, scenario: str, title: str) -> None:
-    """Angle of the first controlled axis of each run against the realized reference."""
-    first = comp.runs[(scenario, comp.controllers[0])]
+def _position(ax, comp, scenario: str, title: str, names=None) -> None:
+    """Angle of the first controlled axis of each run (``names``: those only) against the
+    realized reference."""
+    names = list(names or comp.controllers)
+    first = comp.runs[(scenario, names[0])]
     sc, axis = first.scenario, first.axes[0]
     t = first.time
     ref = first["reference"][:, 0]
     delayed, _ = sc.references[axis].sample(t - first.meta["delay"])
     ax.plot(t, ref / DEG, "k-", lw=1.0, label="reference r(t)")
     ax.plot(t, delayed / DEG, "k:", lw=1.0, label="r(t - t_d)")
-    for c in comp.controllers:
+    for c in names:
         traj = comp.runs[(scenario, c)]
         ax.plot(traj.time, traj["angle"][:, 0] / DEG, color=hex_color(c), lw=1.4, label=c)
     load = sc.loads.get(axis)
@@ -83,8 +85,26 @@ def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
     return path
 
 
+def literal_and_best(comp, scenario: str, tunings: dict, path: Path) -> Path:
+    """One panel per tuning (literal forms, best shots): the angle of its three controllers."""
+    fig, axes = plt.subplots(1, len(tunings), figsize=(6.2 * len(tunings), 4.4), sharey=True,
+                             squeeze=False)
+    for ax, (tuning, names) in zip(axes[0], tunings.items()):
+        _position(ax, comp, scenario, f"{scenario}: {tuning}", names)
+    fig.tight_layout()
+    files.save_figure(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def write_figures(comp, out: Path) -> list[Path]:
+    from .compare import TUNINGS
+
     paths = []
+    for s in ("nominal_step", "disturbed"):
+        if s in comp.scenarios and all(c in comp.controllers for t in TUNINGS.values()
+                                       for c in t):
+            paths.append(literal_and_best(comp, s, TUNINGS, out / f"literal_and_best_{s}.png"))
     if "nominal_step" in comp.scenarios:
         paths.append(tracking(comp, "nominal_step", out / "fig9_position_nominal.png",
                               "Position tracking, nominal (paper Fig. 9)"))
