@@ -25,7 +25,8 @@ LOAD_BOUND = 1.0   # N m: the stated load bound of the *_load/_bound variants (t
 REGISTRY: dict[str, tuple[Callable[..., Any], dict[str, Any], str]] = {
     "lqr": (LQR, {}, "LQR, exact state predictor"),
     "lqr_smith": (LQR, {"predictor": "smith"}, "LQR, the paper's Smith predictor (eq. 19-20)"),
-    "camacho": (CamachoSMC, {}, "Camacho SMC, integrating variant (Smith predictor)"),
+    "camacho": (CamachoSMC, {}, "Camacho SMC, integrating variant (Smith predictor), "
+                "lam1 = 1/tau (this project's notes, not a published rule)"),
     "camacho_fopdt": (CamachoSMC, {"variant": "fopdt"}, "Camacho SMC, literal FOPDT law"),
     "aosmc": (AdaptiveOptimalSMC, {},
               "adaptive optimal SMC, filtered Smith predictor, rho estimated online"),

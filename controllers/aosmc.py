@@ -17,9 +17,9 @@ A_c = G - H K, on the error of the predicted state, x~(k) = x_hat(k+d) - x_ref(k
   (``rho_source="estimate"``, the default: a real controller does not know J), or a fixed
   ``rho`` (``rho_source="fixed"``). With rho = 0 the law is the LQR law: no integral action,
   so a load is rejected only as far as rho > 0;
-* the switching amplitude in torque is ``rho T_rho / (K H)``: the (K H)^{-1} factor (about 7
-  per N m with the default weights, :attr:`switching_amplification`) makes it far larger than
-  the printed rho; rho = 0.25 already switches about 1.8 N m;
+* the switching amplitude in torque is ``rho T_rho / (K H)``: the (K H)^{-1} factor (11.5 with
+  the default weights on the stick's nominal model, :attr:`switching_amplification`) makes it
+  far larger than the printed rho; rho = 0.25 already switches up to 2.9 N m;
 * eq. 30 bounds the disturbance too (|perturbation / B| <= rho): sliding needs a switching
   amplitude above the bound of the matched uncertainty, load torques included. An inertia
   mismatch alone gives no authority over a load when J = J_nom. ``load_bound = W`` (N m, a

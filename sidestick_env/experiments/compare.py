@@ -310,7 +310,10 @@ def _claims(comp: Comparison, tuning: str, P: str, L: str, C: str) -> list[Claim
                           f"r(t - t_d) too, so it can only be against a model-filtered "
                           f"reference" if below_delayed else
                           f"against r(t - t_d) ours {'agrees' if close else 'does not agree'}")
-                      if below else "")
+                      if below else
+                      "" if verdict == "reproduced" else
+                      f"{paper:g} % is above the bounds of this run (the figure is reachable); "
+                      f"ours is {r['rms'] / paper:.3g} x it")
             add(f"RMS tracking error of the {who} controller", s, f"{paper:g} %",
                 f"{r['rms']:.3g} % vs step, {r['rms_delayed']:.3g} % vs r(t - t_d)"
                 + (f"; {r['rms_over_bound']:.3g} x the torque-limited bound"
