@@ -1,7 +1,9 @@
 """The paper's controller comparison (§4), its claims checked one by one, and the Smith offset.
 
-:func:`run` runs every controller on every scenario; :func:`claims` turns the metrics into the
-paper's claims, each with our figure and a verdict; :func:`smith_offset` measures the steady
+:func:`run` runs every controller on every scenario (the literal forms and each method's best
+shot, :data:`TUNINGS`) and puts the torque-limited lower bound (experiments/bounds.py) beside
+each run's metrics; :func:`claims` turns the metrics into the paper's claims, each with our
+figure, a verdict and its reason, once per tuning; :func:`smith_offset` measures the steady
 offset the predictors leave under a constant load torque against its theory (DESIGN §5).
 """
 

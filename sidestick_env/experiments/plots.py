@@ -64,9 +64,11 @@ def tracking(comp, scenario: str, path: Path, title: str) -> Path:
     return path
 
 
-def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
-    """sigma(t) of every controller that has a surface, each on its own axis (its units)."""
-    names = [c for c in comp.controllers if "sigma" in comp.runs[(scenario, c)].telemetry]
+def sliding_surfaces(comp, scenario: str, path: Path, only=None) -> Path:
+    """sigma(t) of every controller that has a surface (of ``only``, if given), each on its own
+    axis (its units)."""
+    names = [c for c in comp.controllers if "sigma" in comp.runs[(scenario, c)].telemetry
+             and (only is None or c in only)]
     fig, axes = plt.subplots(len(names) or 1, 1, figsize=(8, 2.2 * max(1, len(names))),
                              sharex=True, squeeze=False)
     for ax, c in zip(axes[:, 0], names):
@@ -101,14 +103,18 @@ def write_figures(comp, out: Path) -> list[Path]:
     from .compare import TUNINGS
 
     paths = []
-    for s in ("nominal_step", "disturbed"):
-        if s in comp.scenarios and all(c in comp.controllers for t in TUNINGS.values()
-                                       for c in t):
-            paths.append(literal_and_best(comp, s, TUNINGS, out / f"literal_and_best_{s}.png"))
+    if "disturbed" in comp.scenarios and all(c in comp.controllers for t in TUNINGS.values()
+                                             for c in t):
+        paths.append(literal_and_best(comp, "disturbed", TUNINGS,
+                                      out / "literal_and_best_disturbed.png"))
     if "nominal_step" in comp.scenarios:
         paths.append(tracking(comp, "nominal_step", out / "fig9_position_nominal.png",
                               "Position tracking, nominal (paper Fig. 9)"))
-        paths.append(sliding_surfaces(comp, "nominal_step", out / "fig10_sliding_surface.png"))
+        # the surfaces of the claims' controllers (literal and best shot) when they ran
+        claimed = {c for t in TUNINGS.values() for c in t}
+        only = claimed if any(c in claimed for c in comp.controllers) else None
+        paths.append(sliding_surfaces(comp, "nominal_step", out / "fig10_sliding_surface.png",
+                                      only))
     if "disturbed" in comp.scenarios:
         paths.append(tracking(comp, "disturbed", out / "fig11_position_disturbed.png",
                               "Position control, disturbed (paper Fig. 11)"))
