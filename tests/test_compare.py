@@ -176,3 +176,24 @@ def test_sweep_is_the_mean_and_worst_of_its_seeded_episodes():
     assert got["runs"] == 3 and got["seeds"] == [5, 7]
     assert got["rms_mean"] == pytest.approx(np.mean(rms), rel=1e-12)
     assert got["rms_worst"] == pytest.approx(max(rms), rel=1e-12)
+
+
+def test_compare_maps_writes_the_maps_and_their_figures(tmp_path, monkeypatch, capsys):
+    """`sidestick compare --maps` (on a one-cell grid here: the full grid takes a minute)."""
+    import functools
+
+    from sidestick_env.cli import main
+    from sidestick_env.experiments import maps
+
+    monkeypatch.setattr(maps, "run", functools.partial(maps.run, ["aosmc_bound"], loads=[0.5],
+                                                       inertia=[1.25], progress=False))
+    assert main(["compare", "--out", str(tmp_path), "--no-offset", "--scenarios", "disturbed",
+                 "--controllers", "aosmc_bound", "--maps"]) == 0
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    cell = data["robustness_maps"]["maps"]["aosmc_bound"]
+    # the one cell is the disturbed scenario itself: the same run as the comparison's
+    assert cell["recovery_time"][0][0] == data["metrics"]["disturbed"]["aosmc_bound"]["recovery_time"]
+    assert cell["error_1s"][0][0] == data["metrics"]["disturbed"]["aosmc_bound"]["error_load_1s"]
+    for key in ("error_1s", "recovery_time", "max_u", "total_variation"):
+        assert (tmp_path / f"map_{key}.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Robustness maps" in capsys.readouterr().out
