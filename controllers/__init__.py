@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from .predictors import PoleCancellingPredictor
+
 from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
 from .lqr import LQR
-from .predictors import (PREDICTORS, ExactPredictor, FilteredSmithPredictor,
-                         PoleCancellingPredictor, SmithPredictor)
+from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
 
 LOAD_BOUND = 1.0   # N m: the stated load bound of the *_load/_bound variants (the maps' top)
 
@@ -69,4 +70,5 @@ def make(name: str, **options: Any):
 
 __all__ = ["LQR", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
            "PREDICTORS", "ExactPredictor", "SmithPredictor",
-           "FilteredSmithPredictor", "PoleCancellingPredictor", "LOAD_BOUND"]
+           "FilteredSmithPredictor"]
+__all__ += ["PoleCancellingPredictor", "LOAD_BOUND"]
