@@ -121,8 +121,8 @@ def test_reset_options():
     assert info["angle"][0] == pytest.approx(0.1)
     env.step(np.zeros(1))   # it moves on from there
     assert env.sim.values["angle"][0] == pytest.approx(0.1 - 0.5e-3, abs=2e-5)
-    env.reset(seed=0, options={"scenario": "disturbed"})
-    assert env.realized_scenario.name == "disturbed" and env.scenario.name == "nominal_step"
+    env.reset(seed=0, options={"scenario": "pilot_inertia"})   # same axes and duration (1 s)
+    assert env.realized_scenario.name == "pilot_inertia" and env.scenario.name == "nominal_step"
     env.reset(seed=0)
     assert env.realized_scenario.name == "nominal_step"   # for that episode only
     two = SidestickEnv("two_axis")

@@ -16,16 +16,18 @@ from ..base.units import DEG  # noqa: E402
 from .colors import hex_color  # noqa: E402
 
 
-def _position(ax, comp, scenario: str, title: str) -> None:
-    """Angle of the first controlled axis of each run against the realized reference."""
-    first = comp.runs[(scenario, comp.controllers[0])]
+def _position(ax, comp, scenario: str, title: str, names=None) -> None:
+    """Angle of the first controlled axis of each run (``names``: those only) against the
+    realized reference."""
+    names = list(names or comp.controllers)
+    first = comp.runs[(scenario, names[0])]
     sc, axis = first.scenario, first.axes[0]
     t = first.time
     ref = first["reference"][:, 0]
     delayed, _ = sc.references[axis].sample(t - first.meta["delay"])
     ax.plot(t, ref / DEG, "k-", lw=1.0, label="reference r(t)")
     ax.plot(t, delayed / DEG, "k:", lw=1.0, label="r(t - t_d)")
-    for c in comp.controllers:
+    for c in names:
         traj = comp.runs[(scenario, c)]
         ax.plot(traj.time, traj["angle"][:, 0] / DEG, color=hex_color(c), lw=1.4, label=c)
     load = sc.loads.get(axis)
@@ -62,9 +64,11 @@ def tracking(comp, scenario: str, path: Path, title: str) -> Path:
     return path
 
 
-def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
-    """sigma(t) of every controller that has a surface, each on its own axis (its units)."""
-    names = [c for c in comp.controllers if "sigma" in comp.runs[(scenario, c)].telemetry]
+def sliding_surfaces(comp, scenario: str, path: Path, only=None) -> Path:
+    """sigma(t) of every controller that has a surface (of ``only``, if given), each on its own
+    axis (its units)."""
+    names = [c for c in comp.controllers if "sigma" in comp.runs[(scenario, c)].telemetry
+             and (only is None or c in only)]
     fig, axes = plt.subplots(len(names) or 1, 1, figsize=(8, 2.2 * max(1, len(names))),
                              sharex=True, squeeze=False)
     for ax, c in zip(axes[:, 0], names):
@@ -83,12 +87,34 @@ def sliding_surfaces(comp, scenario: str, path: Path) -> Path:
     return path
 
 
+def literal_and_best(comp, scenario: str, tunings: dict, path: Path) -> Path:
+    """One panel per tuning (literal forms, best shots): the angle of its three controllers."""
+    fig, axes = plt.subplots(1, len(tunings), figsize=(6.2 * len(tunings), 4.4), sharey=True,
+                             squeeze=False)
+    for ax, (tuning, names) in zip(axes[0], tunings.items()):
+        _position(ax, comp, scenario, f"{scenario}: {tuning}", names)
+    fig.tight_layout()
+    files.save_figure(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def write_figures(comp, out: Path) -> list[Path]:
+    from .compare import TUNINGS
+
     paths = []
+    if "disturbed" in comp.scenarios and all(c in comp.controllers for t in TUNINGS.values()
+                                             for c in t):
+        paths.append(literal_and_best(comp, "disturbed", TUNINGS,
+                                      out / "literal_and_best_disturbed.png"))
     if "nominal_step" in comp.scenarios:
         paths.append(tracking(comp, "nominal_step", out / "fig9_position_nominal.png",
                               "Position tracking, nominal (paper Fig. 9)"))
-        paths.append(sliding_surfaces(comp, "nominal_step", out / "fig10_sliding_surface.png"))
+        # the surfaces of the claims' controllers (literal and best shot) when they ran
+        claimed = {c for t in TUNINGS.values() for c in t}
+        only = claimed if any(c in claimed for c in comp.controllers) else None
+        paths.append(sliding_surfaces(comp, "nominal_step", out / "fig10_sliding_surface.png",
+                                      only))
     if "disturbed" in comp.scenarios:
         paths.append(tracking(comp, "disturbed", out / "fig11_position_disturbed.png",
                               "Position control, disturbed (paper Fig. 11)"))
