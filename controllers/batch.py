@@ -3,8 +3,9 @@
 :func:`batched` turns a controller (an instance, with its options) into its batch form: N
 independent copies whose states are arrays over N and whose arithmetic is the scalar
 controller's, operation for operation (tests: equal to N scalar copies to 1e-12). ``lqr``,
-``camacho`` and ``aosmc`` with every predictor and rho source are native; any other policy
-runs as N scalar copies (:class:`Copies`). ``reset(model, rows=None)`` resets all rows or the
+``camacho`` and ``aosmc`` with every predictor (exact, smith, filtered_smith,
+pole_cancelling), rho source, load bound and delta rule are native (the issue-9 variants
+too); any other policy runs as N scalar copies (:class:`Copies`). ``reset(model, rows=None)`` resets all rows or the
 rows given (a vector env's autoreset); ``observe_truth(models)`` takes one true model per row.
 
 May import: ``sidestick_env.base`` only (numpy).
@@ -23,7 +24,8 @@ from sidestick_env.base.policy import as_policy, check_model
 from .aosmc import SIGMA_MAX, AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .lqr import LQR
-from .predictors import FilteredSmithPredictor, SmithPredictor, _exact_constants
+from .predictors import (FilteredSmithPredictor, PoleCancellingPredictor, SmithPredictor,
+                         _exact_constants)
 
 
 def _all(rows, n: int) -> np.ndarray:
@@ -142,7 +144,37 @@ class _FilteredSmith(_Smith):
         self.f0, self.f1 = a[0] * f0 + a[1] * f1 + b[0] * e, a[2] * f0 + a[3] * f1 + b[1] * e
 
 
-_PREDICTORS = {"exact": _Exact, "smith": _Smith, "filtered_smith": _FilteredSmith}
+class _PoleCancelling(_Smith):
+    """:class:`~controllers.predictors.PoleCancellingPredictor` over N rows (its filter's
+    weights from the scalar one)."""
+
+    def __init__(self, model: PlantModel, n: int):
+        super().__init__(model, n)
+        ref = PoleCancellingPredictor(model)
+        self.fa, self.fb, self.c1, self.c2 = ref.fa, ref.fb, ref.c1, ref.c2
+        self.f = np.zeros((3, n))
+
+    def reset(self, rows):
+        super().reset(rows)
+        self.f[:, rows] = 0.0
+
+    def predict(self, theta, omega):
+        self._start(theta, omega)
+        self._e = self.correction(theta)
+        f, c1, c2 = self.f, self.c1, self.c2
+        return (self.s0 + c1[0] * f[0] + c1[1] * f[1] + c1[2] * f[2],
+                self.s1 + c2[0] * f[0] + c2[1] * f[1] + c2[2] * f[2])
+
+    def push(self, u):
+        super().push(u)
+        f, a, b, e = self.f, self.fa, self.fb, self._e
+        self.f = np.array([a[0][0] * f[0] + a[0][1] * f[1] + a[0][2] * f[2] + b[0] * e,
+                           a[1][0] * f[0] + a[1][1] * f[1] + a[1][2] * f[2] + b[1] * e,
+                           a[2][0] * f[0] + a[2][1] * f[1] + a[2][2] * f[2] + b[2] * e])
+
+
+_PREDICTORS = {"exact": _Exact, "smith": _Smith, "filtered_smith": _FilteredSmith,
+               "pole_cancelling": _PoleCancelling}
 
 
 def _clip(u, lim):
@@ -326,8 +358,9 @@ class BatchAOSMC(BatchLQR):
         if self.estimator is not None:
             J = self.estimator.J
             self.rho = np.minimum(p.rho_max, np.abs(J - self.j_nom) / self.j_nom)
-        gain = self.rho * p.rho_scale
-        u = -kx + -gain * sigma / (np.abs(sigma) + p.delta) / self.kh
+        gain = self.rho * p.rho_scale + self.kh * p.load_bound
+        delta = np.where(gain > 0, gain, p.delta) if p.delta_rule == "reaching" else p.delta
+        u = -kx + -gain * sigma / (np.abs(sigma) + delta) / self.kh
         applied = _clip(u, self.limit)
         self.predictor.push(applied)
         if self.estimator is not None:

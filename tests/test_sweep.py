@@ -11,7 +11,8 @@ from sidestick_env.cli import main
 from sidestick_env.experiments import metrics, sweep
 
 
-@pytest.mark.parametrize("name", ["lqr", "aosmc_oracle", "camacho"])
+@pytest.mark.parametrize("name", ["lqr", "aosmc_oracle", "camacho", "lqr_pc", "camacho_load",
+                                  "aosmc_bound"])
 def test_a_batch_runs_the_episodes_run_episode_runs(name):
     seeds = [3, 4, 5]
     batch = sweep.run_batch("random", name, seeds)
