@@ -5,8 +5,9 @@ and against episodes run one by one, in one run.
   periods of all episodes (CPU, measured here);
 * peer: ``run_episode`` + ``metrics.compute`` one episode after another (the scalar engine;
   ``--peer`` episodes, scaled to the sweep);
-* the sweep (``sidestick sweep``'s engine) serial, batches of ``--batch``, and on a Dask
-  ``LocalCluster`` of ``--workers`` processes (wall, the cluster's start included).
+* the sweep (``sidestick sweep``'s engine) serial, batches of ``--batch``, MuJoCo in this
+  thread and on a pool of the machine's cores (the default), and on a Dask ``LocalCluster``
+  of ``--workers`` processes (wall, the cluster's start included).
 
 Goal (issue 15): 1000 episodes in <= 10 s wall on this 2-core machine.
 
@@ -56,13 +57,16 @@ def main() -> None:
 
     sweep.run_batch("random", name, [0])   # warm
     w0, c0 = time.perf_counter(), time.process_time()
-    serial = sweep.sweep("random", [name], n, batch=args.batch, progress=False)
+    serial = sweep.sweep("random", [name], n, batch=args.batch, progress=False, threads=0)
     serial_wall, serial_cpu = time.perf_counter() - w0, time.process_time() - c0
+    w0 = time.perf_counter()
+    pooled = sweep.sweep("random", [name], n, batch=args.batch, progress=False)
+    pooled_wall = time.perf_counter() - w0
     w0 = time.perf_counter()
     dask = sweep.sweep("random", [name], n, batch=args.batch, workers=args.workers,
                        progress=False)
     dask_wall = time.perf_counter() - w0
-    same = serial["controllers"] == dask["controllers"]
+    same = serial["controllers"] == dask["controllers"] == pooled["controllers"]
 
     print(f"{n} 'random' {periods / 1000:g} s episodes with {name}:")
     print(f"  physics floor (2 mj_step per period, CPU)      {floor:7.2f} s")
@@ -71,6 +75,9 @@ def main() -> None:
     print(f"  sweep, serial, batches of {args.batch}                {serial_wall:7.2f} s wall, "
           f"{serial_cpu:7.2f} s CPU  {serial_cpu / floor:5.2f} x floor  "
           f"{serial_wall / peer_wall:5.3f} x peer (wall)")
+    print(f"  sweep, serial, MuJoCo pool of the cores          {pooled_wall:7.2f} s wall"
+          f"{'':21s}{pooled_wall / peer_wall:5.3f} x peer (wall)  {pooled_wall / serial_wall:5.2f}"
+          f" x serial")
     print(f"  sweep, Dask LocalCluster x{args.workers} (start included)  {dask_wall:7.2f} s wall"
           f"{'':21s}{dask_wall / peer_wall:5.3f} x peer (wall)  {dask_wall / serial_wall:5.2f}"
           f" x serial; identical results: {same}")

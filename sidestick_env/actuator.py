@@ -63,6 +63,14 @@ def design_of(torque_map: TorqueMap) -> ActuatorDesign:
 
 
 @functools.lru_cache(maxsize=16)
+def _network_of(torque_map: TorqueMap, dt: float) -> tuple[ThermalNetwork, tuple[float, ...]]:
+    """The two-node network of the map's design and its exact step of dt (s), made once per
+    map and period (a new PMSM per plant of a sweep would otherwise rebuild it)."""
+    network = ThermalNetwork.of(design_of(torque_map))
+    return network, network.step_coefficients(dt)
+
+
+@functools.lru_cache(maxsize=16)
 def _torque_free(torque_map: TorqueMap) -> bool:
     """No torque at zero current anywhere on the map (no cogging: an ironless winding)."""
     limit = torque_map.kt_nominal * torque_map.rated_current
@@ -86,7 +94,7 @@ class PMSM:
         self.alpha_cu = design.materials.copper_tempco
         self.alpha_br = design.materials.remanence_tempco
         self.pole_pairs = design.pole_pairs
-        self.network = ThermalNetwork.of(design)
+        self.network, self._heat = _network_of(torque_map, dt)
         self.heat_capacity = self.network.winding_capacity
         self.winding_limit = design.materials.winding_max_temperature
         self.magnet_limit = design.materials.magnet_max_temperature
@@ -96,7 +104,6 @@ class PMSM:
         self._mean = (1 - self._a) * tau / dt  # mean of e^{-t/tau} over dt
         self._ell_dt = drive.phase_inductance / dt
         self._vmax2 = drive.max_phase_voltage ** 2
-        self._heat = self.network.step_coefficients(dt)
         self._ambient = drive.ambient_temperature
         self._derating = drive.derating
         self._lookup = torque_map.lookup

@@ -151,7 +151,7 @@ def _sweep(comp: Comparison, makers: dict[str, Callable[[], Any]], sweep: int, s
                 if progress:   # (as the batch starts: its episodes run together)
                     progress(done + len(seeds), comp.planned,
                              f"random sweep / {c} (episodes {k + 1}-{k + len(seeds)} of {sweep})")
-                runs += run_batch("random", c, seeds)
+                runs += run_batch("random", c, seeds, nthread=None)
                 done += len(seeds)
         else:   # a learned policy (LABEL=PATH): one episode after the other
             env = env or gym.make("sidestick_env:Sidestick-v0", scenario="random")

@@ -7,7 +7,9 @@ of B episodes is B independent rows of the same arithmetic, so the metrics are b
 whatever the batch size, the number of workers and where they run (test). A sweep is cut into
 tasks of ``batch`` episodes of one controller; ``workers`` > 1 runs them on a Dask distributed
 ``LocalCluster`` this process starts, ``scheduler`` on an existing Dask cluster
-(``tcp://host:8786``); otherwise here, one after another. Progress: tqdm, with an ETA.
+(``tcp://host:8786``), each task's MuJoCo in its worker's thread; otherwise here, one after
+another, MuJoCo on a pool of ``threads`` (default: the machine's cores; the rows are
+independent, so the results are the same bit for bit). Progress: tqdm, with an ETA.
 
 The result per controller: every metric of :mod:`.metrics` per episode, and its distribution
 (mean, percentiles, worst; a metric that is undefined in some episodes, e.g. a settling time
@@ -40,7 +42,7 @@ RECORDED = ("time", "angle", "reference", "demand", "delivered_torque") + COUNTS
 
 
 def run_batch(scenario: str | Scenario, controller: str, seeds: Sequence[int],
-              timing: Timing = Timing(), nthread: int = 0) -> list[dict[str, Any]]:
+              timing: Timing = Timing(), nthread: int | None = 0) -> list[dict[str, Any]]:
     """The metrics of one episode per seed, all stepped together (controller by registry
     name). Episode i is ``run_episode`` of a ``Sidestick-v0`` of ``scenario`` seeded with
     ``seeds[i]``, to 1e-9."""
@@ -126,7 +128,7 @@ def _client(workers: int, scheduler: str | None) -> Iterator[Any]:
 def sweep(scenario: str | Scenario = "random", names: Sequence[str] = ("lqr",),
           episodes: int = 100, seed: int = 0, batch: int = 250, workers: int = 1,
           scheduler: str | None = None, timing: Timing = Timing(),
-          progress: bool = True) -> dict[str, Any]:
+          progress: bool = True, threads: int | None = None) -> dict[str, Any]:
     """``episodes`` seeded episodes (seeds ``seed`` to ``seed + episodes - 1``) per controller;
     see the module docstring. Returns {"controllers": {name: {"episodes": [metrics...],
     "summary": {metric: distribution}}}, ...}."""
@@ -164,7 +166,7 @@ def sweep(scenario: str | Scenario = "random", names: Sequence[str] = ("lqr",),
                     bar.update(len(jobs[j][1]))
         else:
             for j, (c, s) in enumerate(jobs):
-                results[j] = run_batch(scenario, c, s, timing)
+                results[j] = run_batch(scenario, c, s, timing, nthread=threads)
                 bar.update(len(s))
     finally:
         bar.close()
