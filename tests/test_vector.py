@@ -222,3 +222,35 @@ def test_the_learning_task_vectorised_follows_its_single_env():
         gym.make_vec("sidestick_env:SidestickStep-v0", num_envs=2,
                      vectorization_mode="vector_entry_point", frame_skip=5)
     vec.close()
+
+
+def test_a_batch_isolates_a_failed_lane_as_the_simulation_does():
+    """The lane monitor's reconfiguration (BatchSimulation.isolate = Simulation.isolate): the
+    twin takes the axis's demand, the axis limit halves; every signal stays equal."""
+    from gymnasium.utils import seeding
+
+    from sidestick_env.batch import BatchSimulation
+    from sidestick_env.sim import Simulation
+
+    scenario = SCENARIOS["lane_fault"]
+    batch = BatchSimulation(scenario, 2, nthread=0)
+    sims = [Simulation(scenario) for _ in range(2)]
+    batch.reset([seeding.np_random(s)[0] for s in (1, 2)])
+    for sim, s in zip(sims, (1, 2)):
+        sim.reset(seeding.np_random(s)[0])
+    names = [s.name for s in SIMULATED if s.name != "termination"]
+    for k in range(400):
+        if k == 150:   # (the open circuit struck at 0.1 s)
+            batch.isolate(1, "pitch_b")
+            sims[1].isolate("pitch_b")
+        u = np.array([[8.0 * np.sin(0.02 * k), 0.0]] * 2)   # beyond the halved limit
+        batch.step(u)
+        for i, sim in enumerate(sims):
+            sim.step(*u[i])
+            for name in names:
+                np.testing.assert_allclose(np.asarray(batch.values[name][i], float),
+                                           np.asarray(sim.values[name], float), rtol=0,
+                                           atol=1e-9, err_msg=f"{name} at {k}")
+    assert list(batch.values["lane_share"][1]) == [1.0, 0.0, 0.5, 0.5]   # pitch_a alone
+    assert batch.values["saturation_count"][1] > batch.values["saturation_count"][0] > 0
+    batch.close()
