@@ -46,8 +46,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import minimize
-from scipy.stats import qmc
 
 from .design import DEG, ActuatorDesign
 from .fem import FemSettings
@@ -262,6 +260,8 @@ class _Problem:
 
     def solve(self, u0: np.ndarray) -> tuple[np.ndarray, float, bool]:
         """SLSQP from u0, polished once more from where it stopped if that is infeasible."""
+        from scipy.optimize import minimize   # here, not at import: the CLI's parser needs none of it
+
         cons = [{"type": "ineq", "fun": lambda u: self._eval(u)[1]}]
         if self.s.fills_box_length:
             cons.append({"type": "eq", "fun": lambda u: self._eval(u)[2]})
@@ -314,6 +314,8 @@ def pole_candidates(base: ActuatorDesign, settings: Settings,
 def _sobol(n: int, seed: int) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # n not a power of 2: still well spread
+        from scipy.stats import qmc
+
         return qmc.Sobol(len(VARIABLES), scramble=True, seed=seed).random(n)
 
 
