@@ -79,6 +79,20 @@ def _paths(args: argparse.Namespace, *names: str) -> None:
         raise ValueError(f"{' and '.join('--' + n for n in given)} name the same file")
 
 
+def _out_folder(args: argparse.Namespace, main_file: str, *files: str) -> Path:
+    """The checked ``--out`` folder of a command whose main output is ``main_file``, after the
+    output files named by the options ``files`` (e.g. ``rrd``), all before anything runs."""
+    _paths(args, *files)
+    out = check_folder(args.out, "--out")
+    check_writable(out / main_file, "--out")
+    return out
+
+
+def _running(text: str) -> None:
+    """A stage of a long command, on stderr."""
+    print(f"  running {text}", file=sys.stderr)
+
+
 def _notes(traj, label: str) -> list[str]:
     """One line per limit a run crossed (termination, over-temperature)."""
     out = []
@@ -138,9 +152,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .base import files
     from .experiments import compare
 
-    _paths(args, "rrd")
-    out = check_folder(args.out, "--out")
-    check_writable(out / "metrics.json", "--out")
+    out = _out_folder(args, "metrics.json", "rrd")
     show = compare.progress_printer()
     try:
         comp = compare.run(args.scenarios, args.controllers, sweep=args.sweep, seed=args.seed,
@@ -250,11 +262,8 @@ def cmd_feel(args: argparse.Namespace) -> int:
     from .base.tables import assumptions_table, fmt, table
     from .experiments import feel, plots
 
-    _paths(args, "rrd")
-    out = check_folder(args.out, "--out")
-    check_writable(out / "feel.json", "--out")
-    result = feel.run(maps=args.map, progress=lambda text: print(f"  running {text}",
-                                                                  file=sys.stderr))
+    out = _out_folder(args, "feel.json", "rrd")
+    result = feel.run(maps=args.map, progress=_running)
     runs = result.pop("_runs")
     deg = "\N{DEGREE SIGN}"
 
@@ -339,8 +348,7 @@ def cmd_codesign(args: argparse.Namespace) -> int:
     if args.controller not in controllers_registry():
         raise ValueError(f"--controller {args.controller!r}: unknown; available: "
                          f"{', '.join(controllers_registry())}")
-    out = check_folder(args.out, "--out")
-    check_writable(out / "codesign.json", "--out")
+    out = _out_folder(args, "codesign.json")
     result = codesign.run(sorted(args.levels), args.controller, confirm=not args.no_3d,
                           progress=lambda i, n, s: print(f"  [{i}/{n}] {s}", file=sys.stderr))
     rows = []
@@ -372,8 +380,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .experiments import sweep
     from .experiments.metrics import METRICS
 
-    out = check_folder(args.out, "--out")
-    check_writable(out / "sweep.json", "--out")
+    out = _out_folder(args, "sweep.json")
     result = sweep.sweep(args.scenario, args.controllers, args.episodes, seed=args.seed,
                          batch=args.batch, workers=args.workers, scheduler=args.scheduler)
     for name, v in result["controllers"].items():
@@ -417,11 +424,9 @@ def cmd_faults(args: argparse.Namespace) -> int:
     from .base.units import DEG
     from .experiments import faults
 
-    _paths(args, "rrd")
-    out = check_folder(args.out, "--out")
-    check_writable(out / "faults.json", "--out")
+    out = _out_folder(args, "faults.json", "rrd")
     result = faults.run(episodes=args.episodes,
-                        progress=lambda text: print(f"  running {text}", file=sys.stderr))
+                        progress=_running)
 
     def ms(x):
         return "-" if x is None else f"{1e3 * x:.0f}"
