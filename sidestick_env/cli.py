@@ -520,7 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("run", help="run one episode and print its metrics")
     rp.add_argument("--scenario", default="nominal_step")
     rp.add_argument("--controller", default="lqr")
-    rp.add_argument("--predictor", default=None, help="exact, smith or filtered_smith")
+    rp.add_argument("--predictor", default=None, help="exact, smith, filtered_smith or pole_cancelling")
     rp.add_argument("--opt", action="append", default=[], metavar="KEY=VALUE",
                     help="controller option, e.g. --opt r=2.0 (repeatable)")
     rp.add_argument("--delay", type=real(0.0, 1.0), default=Timing.delay,
