@@ -1,5 +1,5 @@
-"""Speed of the endurance scenario: 300 s of ``endurance_5min`` (aosmc, lane monitor, from the
-hot soak) in the full simulation, against baselines in the same run: the same 300 s without
+"""Speed of the endurance scenario: 300 s of ``endurance_5min`` (``faults.ENDURANCE_CONTROLLER``,
+lane monitor, from the hot soak) in the full simulation, against baselines in the same run: the same 300 s without
 the monitor, and the quasi-static equivalent (:func:`sidestick_env.experiments.faults.
 quasi_static`). Goal: the full 300 s in under a minute on this machine.
 
@@ -37,7 +37,8 @@ def main() -> None:
                            ("full simulation, no monitor", None)):
         env = gym.make("sidestick_env:Sidestick-v0", scenario=scenario, drive=hot)
         t0 = time.perf_counter()
-        traj = run_episode(env, controllers.make("aosmc"), seed=0, monitor=monitor)
+        traj = run_episode(env, controllers.make(faults.ENDURANCE_CONTROLLER), seed=0,
+                           monitor=monitor)
         times[label] = time.perf_counter() - t0
         print(f"{label:34s} {times[label]:6.1f} s for {args.duration:g} s simulated "
               f"({args.duration / times[label]:.1f}x real time); winding peak "

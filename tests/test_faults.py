@@ -240,7 +240,9 @@ def test_endurance_quasi_static_equals_the_simulation_and_stays_under_the_limits
 
     hot = Drive(ambient_temperature=faults.HOT_SOAK)
     traj = run_episode(gym.make("sidestick_env:Sidestick-v0", scenario=scenario, drive=hot),
-                       controllers.make("aosmc"), seed=0, monitor=controllers.LaneMonitor())
+                       controllers.make(faults.ENDURANCE_CONTROLLER), seed=0,
+                       monitor=controllers.LaneMonitor())
+    assert np.max(np.abs(traj["angle"][:, 0])) < 0.3   # rad: the push never drives it to the stop
     qs = faults.quasi_static(20.0, faults.HOT_SOAK)
     w = np.interp(traj.time, qs["time"], qs["winding"])
     assert np.max(np.abs(traj["temperature"][:, 0] - w)) < 0.3

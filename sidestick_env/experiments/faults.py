@@ -45,6 +45,7 @@ QUASI_STATIC_STEP = 0.1     # s, the equivalent's thermal step
 LONG_HOLD = 1800.0          # s, the hold beyond the requirement (quasi-static only)
 FALSE_ALARM_EPISODES = 100
 SURVIVOR = "pitch_a"        # the lane left when pitch_b fails
+ENDURANCE_CONTROLLER = "aosmc_bound"   # holds the push without reaching the stop (aosmc: 0.87 s on it)
 SETTLED = 10.0              # s, the push's transient is over: the hold is judged from here
 
 
@@ -203,18 +204,19 @@ def quasi_static(duration: float, ambient: float, drive: Drive = Drive(),
 
 def endurance(full: bool = True, progress: Callable[[str], None] = lambda s: None
               ) -> tuple[dict[str, Any], Trajectory | None]:
-    """``endurance_5min`` with aosmc from the hot soak in the full simulation (``full``), the
-    quasi-static equivalent checked against it, and the variants."""
+    """``endurance_5min`` with :data:`ENDURANCE_CONTROLLER` from the hot soak in the full
+    simulation (``full``), the quasi-static equivalent checked against it, and the variants."""
     scenario = SCENARIOS["endurance_5min"]
     design_limits = _limits()
     hot = Drive(ambient_temperature=HOT_SOAK)
-    out: dict[str, Any] = {"scenario": scenario.to_dict(), "controller": "aosmc",
+    out: dict[str, Any] = {"scenario": scenario.to_dict(), "controller": ENDURANCE_CONTROLLER,
                            "limits_degC": design_limits, "cases": {}}
     traj = None
     if full:
-        progress(f"endurance: {scenario.duration:g} s simulated (aosmc, {HOT_SOAK:g} degC soak)")
+        progress(f"endurance: {scenario.duration:g} s simulated ({ENDURANCE_CONTROLLER}, "
+                 f"{HOT_SOAK:g} degC soak)")
         t0 = time.perf_counter()
-        traj = _run(scenario, "aosmc", True, drive=hot)
+        traj = _run(scenario, ENDURANCE_CONTROLLER, True, drive=hot)
         seconds = time.perf_counter() - t0
         i = ACTUATORS.index(SURVIVOR)
         hold = traj.time >= SETTLED
