@@ -93,6 +93,22 @@ def _running(text: str) -> None:
     print(f"  running {text}", file=sys.stderr)
 
 
+def _wrote(headline: str, written) -> None:
+    """The closing lines of a command: what ran, then every file it wrote."""
+    print(f"\n{headline}; wrote:")
+    for path in written:
+        print(f"  {path}")
+
+
+def _record(args: argparse.Namespace, runs: dict, name: str, written: list) -> None:
+    """With ``--rrd``: the runs (``{(scenario, label): trajectory}``) as one rerun recording."""
+    if args.rrd:
+        from .experiments.recording import record
+
+        record(args.rrd, runs, name=name)
+        written.append(Path(args.rrd))
+
+
 def _notes(traj, label: str) -> list[str]:
     """One line per limit a run crossed (termination, over-temperature)."""
     out = []
@@ -165,9 +181,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         return _interrupted(comp, out)
     (out / "metrics.partial.json").unlink(missing_ok=True)   # superseded by a complete one
-    print(f"\n{len(comp.runs)} runs in {comp.elapsed:.2f} s; wrote:")
-    for path in written:
-        print(f"  {path}")
+    _wrote(f"{len(comp.runs)} runs in {comp.elapsed:.2f} s", written)
     return 0
 
 
@@ -249,11 +263,7 @@ def _report(args: argparse.Namespace, comp, out: Path) -> list[Path]:
         from .experiments import maps
 
         written += maps.figures(robustness, out)
-    if args.rrd:
-        from .experiments.recording import record
-
-        record(args.rrd, comp.runs, name="sidestick compare")
-        written.append(Path(args.rrd))
+    _record(args, comp.runs, "sidestick compare", written)
     return written
 
 
@@ -326,17 +336,10 @@ def cmd_feel(args: argparse.Namespace) -> int:
     result["assumptions"] = first.meta["assumptions"]
     written.insert(0, write(out / "feel.json", result, indent=1))
     written.insert(1, plots.force_feel(runs, out / "fig3_force_feel.png"))
-    if args.rrd:
-        from .experiments.recording import record
-
-        record(args.rrd, {(k, "local loop"): runs[k] for k in feel.HAPTIC}
-               | {("release", "50 ms path"): runs["release (50 ms path)"]},
-               name="sidestick feel")
-        written.append(Path(args.rrd))
-    print(f"\n{len(runs)} haptic runs{' and the stability map' if args.map else ''} in "
-          f"{result['elapsed_s']:.1f} s; wrote:")
-    for path in written:
-        print(f"  {path}")
+    _record(args, {(k, "local loop"): runs[k] for k in feel.HAPTIC}
+            | {("release", "50 ms path"): runs["release (50 ms path)"]}, "sidestick feel", written)
+    _wrote(f"{len(runs)} haptic runs{' and the stability map' if args.map else ''} in "
+           f"{result['elapsed_s']:.1f} s", written)
     return 0
 
 
@@ -367,9 +370,7 @@ def cmd_codesign(args: argparse.Namespace) -> int:
     with batch():
         written = [write(out / "codesign.json", result, indent=1),
                    codesign.figure(result, out / "codesign.png")]
-    print(f"\n{len(result['points'])} designs in {result['seconds']:.0f} s; wrote:")
-    for path in written:
-        print(f"  {path}")
+    _wrote(f"{len(result['points'])} designs in {result['seconds']:.0f} s", written)
     return 0
 
 
@@ -398,10 +399,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with batch():
         written = [write(out / "sweep.json", result, indent=1),
                    sweep.histograms(result, out / "sweep_histograms.png")]
-    print(f"\n{result['episodes'] * len(result['controllers'])} episodes in "
-          f"{result['seconds']:.1f} s ({result['engine']}); wrote:")
-    for path in written:
-        print(f"  {path}")
+    _wrote(f"{result['episodes'] * len(result['controllers'])} episodes in "
+           f"{result['seconds']:.1f} s ({result['engine']})", written)
     return 0
 
 
@@ -488,16 +487,11 @@ def cmd_faults(args: argparse.Namespace) -> int:
     written = [write(out / "faults.json", result, indent=1)]
     result["_runs"], result["_endurance_run"], e["_curves"] = runs, endurance_run, curves
     written += faults.figures(result, out)
-    if args.rrd:
-        from .experiments.recording import record
-
-        record(args.rrd, {(f"lane_fault_{case}", c): t for (case, c), t in runs.items()},
-               name="sidestick faults")
-        written.append(Path(args.rrd))
-    print(f"\n{len(runs) + 1} simulated runs and {sum(v['episodes'] for v in result['false_alarms'].values())} "
-          f"random episodes in {result['elapsed_s']:.0f} s; wrote:")
-    for path in written:
-        print(f"  {path}")
+    _record(args, {(f"lane_fault_{case}", c): t for (case, c), t in runs.items()},
+            "sidestick faults", written)
+    episodes = sum(v["episodes"] for v in result["false_alarms"].values())
+    _wrote(f"{len(runs) + 1} simulated runs and {episodes} random episodes in "
+           f"{result['elapsed_s']:.0f} s", written)
     return 0
 
 
