@@ -117,16 +117,21 @@ class SmithPredictor:
         self.s = [g[0] * s0 + g[1] * s1 + h[0] * u, g[2] * s0 + g[3] * s1 + h[1] * u]
 
 
+def _filter_time(model: PlantModel, filter_time: float | None) -> float:
+    """A predictor filter's time constant T_f, s: default t_d / 2, a common choice that keeps
+    the filter inside the delay's bandwidth."""
+    tf = model.delay / 2 if filter_time is None else filter_time
+    if not (tf > 0 and math.isfinite(tf)):
+        raise ValueError(f"filter_time = {tf!r} s must be > 0")
+    return tf
+
+
 class FilteredSmithPredictor(SmithPredictor):
     name = "filtered_smith"
 
     def __init__(self, model: PlantModel, filter_time: float | None = None):
         super().__init__(model)
-        # T_f: default t_d / 2, a common choice that keeps the filter inside the delay's bandwidth
-        tf = model.delay / 2 if filter_time is None else filter_time
-        if not (tf > 0 and math.isfinite(tf)):
-            raise ValueError(f"filter_time = {tf!r} s must be > 0")
-        self.filter_time = tf
+        self.filter_time = tf = _filter_time(model, filter_time)
         # beta = 2 T_f + t_d gives F a DC lead of t_d; the zero-order hold below lags by half a
         # period, which beta makes up too, so the lead is exactly d samples in discrete time
         beta = 2 * tf + model.delay + model.dt / 2
@@ -234,12 +239,9 @@ class PoleCancellingPredictor(SmithPredictor):
 
     def __init__(self, model: PlantModel, filter_time: float | None = None):
         super().__init__(model)
-        tf = model.delay / 2 if filter_time is None else filter_time
-        if not (tf > 0 and math.isfinite(tf)):
-            raise ValueError(f"filter_time = {tf!r} s must be > 0")
+        self.filter_time = tf = _filter_time(model, filter_time)
         if model.B <= 0:
             raise ValueError("the pole-cancelling predictor needs B > 0 (a mechanical pole)")
-        self.filter_time = tf
         fa, fb, c1, c2 = _pole_cancelling_weights(model, tf)
         self.fa, self.fb = fa.tolist(), fb.ravel().tolist()
         self.c1, self.c2 = c1.tolist(), c2.tolist()
