@@ -22,7 +22,7 @@ from sidestick_env.base.linear import PlantModel
 from sidestick_env.base.policy import as_policy, check_model
 
 from .aosmc import SIGMA_MAX, AdaptiveOptimalSMC, InertiaEstimator
-from .camacho import CamachoSMC
+from .camacho import CamachoSMC, law as camacho_law
 from .lqr import LQR
 from .predictors import (FilteredSmithPredictor, PoleCancellingPredictor, SmithPredictor,
                          _exact_constants)
@@ -244,13 +244,9 @@ class BatchCamacho:
             x, v = theta, omega
         e = ref - x
         self.integral = self.integral + e * p.dt
-        s = p.sign * (-(v - ref_rate) + g["lambda1"] * e + g["lambda0"] * self.integral)
-        if p.variant == "integrating":
-            u_c = p.J * g["lambda0"] * e
-        else:
-            t0tau = g["t0"] * g["tau"]
-            u_c = t0tau / g["K"] * (x / t0tau + g["lambda0"] * e)
-        u = u_c + g["K_D"] * s / (np.abs(s) + g["delta"])
+        _, u_c, u_sw = camacho_law(g, p.variant, p.J, p.sign, x, v, e, self.integral, ref_rate,
+                                   np.abs)
+        u = u_c + u_sw
         if self.predictor is not None:
             self.predictor.push(_clip(u, p.limit))
         return u[:, None]

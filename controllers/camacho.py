@@ -42,6 +42,20 @@ from .predictors import PREDICTORS, make_predictor
 LOAD_MARGIN = 1.5   # K_D = LOAD_MARGIN x the stated load bound (load_bound > 0)
 
 
+def law(g: dict[str, float], variant: str, J: float, sign: float, x, v, e, integral, ref_rate,
+        abs_=abs):
+    """The law's sliding surface sigma, equivalent control u_eq and switching term (N m), from
+    the (predicted) angle x and rate v, the error e, its integral and the reference rate: floats,
+    or arrays over a batch with ``abs_=np.abs`` (:mod:`controllers.batch`)."""
+    s = sign * (-(v - ref_rate) + g["lambda1"] * e + g["lambda0"] * integral)
+    if variant == "integrating":
+        u_c = J * g["lambda0"] * e
+    else:
+        t0tau = g["t0"] * g["tau"]
+        u_c = t0tau / g["K"] * (x / t0tau + g["lambda0"] * e)
+    return s, u_c, g["K_D"] * s / (abs_(s) + g["delta"])
+
+
 class CamachoSMC(Policy):
     """Camacho's SMC; see the module docstring for the law and its tuning rules."""
 
@@ -123,13 +137,7 @@ class CamachoSMC(Policy):
             x, v = theta, omega
         e = ref - x
         self.integral += e * self.dt
-        s = self.sign * (-(v - ref_rate) + g["lambda1"] * e + g["lambda0"] * self.integral)
-        if self.variant == "integrating":
-            u_c = self.J * g["lambda0"] * e
-        else:
-            t0tau = g["t0"] * g["tau"]
-            u_c = t0tau / g["K"] * (x / t0tau + g["lambda0"] * e)
-        u_sw = g["K_D"] * s / (abs(s) + g["delta"])
+        s, u_c, u_sw = law(g, self.variant, self.J, self.sign, x, v, e, self.integral, ref_rate)
         u = u_c + u_sw
         if self.predictor is not None:
             lim = self.limit
