@@ -12,15 +12,14 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-from .predictors import PoleCancellingPredictor
-
 from .aosmc import AdaptiveOptimalSMC, InertiaEstimator
 from .camacho import CamachoSMC
 from .feel import ForceFeel, NoTorque
 from .learned import LearnedPolicy
 from .lqr import LQR
 from .monitor import LaneMonitor
-from .predictors import PREDICTORS, ExactPredictor, FilteredSmithPredictor, SmithPredictor
+from .predictors import (PREDICTORS, ExactPredictor, FilteredSmithPredictor,
+                         PoleCancellingPredictor, SmithPredictor)
 
 LOAD_BOUND = 1.0   # N m: the stated load bound of the *_load/_bound variants (the maps' top)
 
@@ -90,7 +89,7 @@ def from_spec(spec: str) -> tuple[str, Callable[[], Any], str]:
     return label, lambda: LearnedPolicy(path, name=label), what
 
 
-__all__ = ["LQR", "LaneMonitor", "LearnedPolicy", "from_spec", "CamachoSMC", "ForceFeel", "NoTorque", "AdaptiveOptimalSMC", "InertiaEstimator", "REGISTRY", "make",
-           "PREDICTORS", "ExactPredictor", "SmithPredictor",
-           "FilteredSmithPredictor"]
-__all__ += ["PoleCancellingPredictor", "LOAD_BOUND"]
+__all__ = ["REGISTRY", "LOAD_BOUND", "make", "from_spec", "LQR", "CamachoSMC", "AdaptiveOptimalSMC",
+           "InertiaEstimator", "ForceFeel", "NoTorque", "LearnedPolicy", "LaneMonitor",
+           "PREDICTORS", "ExactPredictor", "SmithPredictor", "FilteredSmithPredictor",
+           "PoleCancellingPredictor"]
