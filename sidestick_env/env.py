@@ -342,7 +342,7 @@ class SidestickEnv(gym.Env):
         if seed is not None and (isinstance(seed, (bool, np.bool_))
                                  or not isinstance(seed, (int, np.integer)) or seed < 0):
             raise ValueError(f"seed = {seed!r}: expected None or an integer >= 0")
-        start = self._reset_options(options)
+        start = reset_options(options, self.axes, self.scenario)
         super().reset(seed=None if seed is None else int(seed))
         sim = self.sim
         if start["scenario"] is None:
@@ -359,10 +359,6 @@ class SidestickEnv(gym.Env):
         self._u_prev = [0.0, 0.0]
         self._stopped = ""
         return self._observation(), self._info()
-
-    def _reset_options(self, options: Mapping | None) -> dict[str, Any]:
-        """The checked reset options (:func:`reset_options`)."""
-        return reset_options(options, self.axes, self.scenario)
 
     def step(self, action):
         sim = self.sim
